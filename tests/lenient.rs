@@ -1,7 +1,8 @@
 //! `--lenient` (`LoadOptions::lenient`): files that break the triangle
 //! inequality, have a singular mass matrix or an uncoupled mimic of an
 //! unknown joint, rejected by default (see `bad_urdf.rs`), load with a
-//! warning; negative masses and non-PSD tensors are rejected either way.
+//! warning, as do non-PSD inertia tensors (Pinocchio loads all of them:
+//! romeo_laas_small has one); negative masses are rejected either way.
 //! Default errors name the flag.
 
 use std::path::{Path, PathBuf};
@@ -70,8 +71,13 @@ fn lenient_ignores_uncoupled_mimic_of_unknown_joint() {
 }
 
 #[test]
-fn lenient_still_rejects_negative_mass_and_non_psd_inertia() {
-    for (file, reason) in [("negative_mass.urdf", "negative mass"), ("inertia_not_psd.urdf", "not positive semi-definite")] {
+fn lenient_waives_non_psd_inertia() {
+    waived("inertia_not_psd.urdf", "link \"arm\" <inertial>", "not positive semi-definite");
+}
+
+#[test]
+fn lenient_still_rejects_negative_mass() {
+    for (file, reason) in [("negative_mass.urdf", "negative mass")] {
         for opts in [LoadOptions::default(), lenient()] {
             match load(corpus(file), &opts) {
                 Ok(_) => panic!("{file} loaded with {opts:?}"),

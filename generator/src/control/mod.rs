@@ -43,6 +43,8 @@ pub mod linearize;
 pub mod lqr;
 pub mod lyapunov;
 pub mod realization;
+pub mod schedule;
+pub mod spec;
 pub mod svd;
 
 #[cfg(test)]

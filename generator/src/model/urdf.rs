@@ -10,8 +10,8 @@
 //!    joints are kept for the later passes.
 //! 2. **Structured parse** (`urdf-rs`): the values themselves.
 //! 3. **Graph**: unknown links, two parents, roots, cycles.
-//! 4. **Inertias of links**: negative mass, non-PSD tensors, the triangle
-//!    inequality (a warning with [`LoadOptions::lenient`]).
+//! 4. **Inertias of links**: negative mass, non-PSD tensors and the triangle
+//!    inequality (the last two a warning with [`LoadOptions::lenient`]).
 //! 5. **Tree building**: an explicit-stack depth-first walk from the root,
 //!    siblings in byte order of their joint names, fixed joints merged into
 //!    their parent body. This is exactly the order of Pinocchio's recursive
@@ -45,10 +45,10 @@ pub struct LoadOptions {
     /// Gravity in the world frame (default `[0, 0, −9.81]`).
     pub gravity: [f64; 3],
     /// Accept what Pinocchio accepts (default `false`; the CLI's
-    /// `--lenient`): inertia tensors that break the triangle inequality and
-    /// a singular joint-space inertia M become [`Model::warnings`] instead of
-    /// errors. Negative masses and tensors that are not positive
-    /// semi-definite are errors either way.
+    /// `--lenient`): inertia tensors that break the triangle inequality or
+    /// are not positive semi-definite, and a singular joint-space inertia M,
+    /// become [`Model::warnings`] instead of errors (Pinocchio loads all of
+    /// them). Negative masses are errors either way.
     pub lenient: bool,
 }
 
@@ -755,13 +755,15 @@ fn cycle_error(
 struct Policy {
     /// Defects up to this (absolute, kg·m²) are negligible: warned about.
     slack: f64,
-    /// [`LoadOptions::lenient`]: a wrong triangle inequality is warned about too.
+    /// [`LoadOptions::lenient`]: a wrong triangle inequality or a non-PSD
+    /// tensor is warned about too.
     lenient: bool,
 }
 
 /// Verdict on a tensor's defects: fine, negligible (warn), or wrong (error).
-/// With `policy.lenient` a wrong triangle inequality is a warning; a tensor
-/// that is not PSD is wrong either way.
+/// With `policy.lenient` a wrong triangle inequality or a tensor that is not
+/// PSD is a warning (Pinocchio loads both: romeo_laas_small's link "body"
+/// has a principal moment of −2.1e-2 kg·m²); without it, both are errors.
 fn judge_defects(d: &InertiaDefects, extra_tol: f64, policy: Policy) -> Result<Option<String>, String> {
     let Policy { slack, lenient } = policy;
     let tol = INERTIA_REL_TOL * d.trace.max(0.0) + extra_tol;
@@ -769,9 +771,9 @@ fn judge_defects(d: &InertiaDefects, extra_tol: f64, policy: Policy) -> Result<O
     let describe = |what: &str, by: f64| {
         format!("{what} (principal moments {l0:.4e}, {l1:.4e}, {l2:.4e} kg·m², off by {by:.4e})")
     };
-    let mut note = None;
+    let mut note: Option<String> = None;
     for (bad, what, waivable) in [
-        (d.not_psd, "the inertia tensor is not positive semi-definite", false),
+        (d.not_psd, "the inertia tensor is not positive semi-definite", true),
         (d.triangle, "the inertia tensor breaks the triangle inequality (largest principal moment > sum of the other two)", true),
     ] {
         if bad > tol + slack {
@@ -781,7 +783,12 @@ fn judge_defects(d: &InertiaDefects, extra_tol: f64, policy: Policy) -> Result<O
             if !lenient {
                 return Err(format!("{}{LENIENT_HINT}", describe(what, bad)));
             }
-            note = Some(format!("{}; kept as is{LENIENT_NOTE}", describe(what, bad)));
+            // Both defects may be present: keep every description.
+            let d = describe(what, bad);
+            note = Some(match note {
+                Some(n) if n.ends_with(LENIENT_NOTE) => format!("{}; {d}; kept as is{LENIENT_NOTE}", n.trim_end_matches(LENIENT_NOTE).trim_end_matches("; kept as is")),
+                _ => format!("{d}; kept as is{LENIENT_NOTE}"),
+            });
             continue;
         }
         if bad > tol && note.is_none() {

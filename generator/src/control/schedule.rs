@@ -1,0 +1,189 @@
+//! The gain schedule: one whole-body LQR design ([`super::design`]) per
+//! nominal pose of the config, run in parallel across poses (rayon), sorted
+//! into the table the emitted crate carries (by contact set, then by the
+//! scheduling variable). The lecture's "combine multiple controllers" and
+//! Mason 2014's switching of contact configurations: entries carry their
+//! contact set, and the runtime ([`tauforge_runtime::control`]) interpolates
+//! only between entries of the same set.
+
+use super::design::{design_lqr, WholeBodyLqr};
+use super::linearize::{nominal_pose_on_ground, FlatnessError, LinearizeError};
+use super::spec::ResolvedController;
+use crate::engine::contact::Contact;
+use crate::model::{JointKind, Model};
+use nalgebra::DMatrix;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// Height/tilt below which a contact counts as on the ground.
+pub const FLAT_TOL: f64 = 1e-9;
+
+/// One entry of the gain table.
+#[derive(Clone, Debug)]
+pub struct ScheduleEntry {
+    /// Pose name.
+    pub pose: String,
+    /// Index of its contact set.
+    pub set: usize,
+    /// Scheduling value.
+    pub schedule: f64,
+    /// The nominal configuration `q₀` (dim NQ).
+    pub q0: Vec<f64>,
+    /// The feed-forward `τ₀` (dim NU = NV − 6).
+    pub tau0: Vec<f64>,
+    /// The full-coordinate gain (NU × 2NV) on `x = [q ⊖ q₀; v]`.
+    pub k: DMatrix<f64>,
+    /// How far each non-anchor contact of the set is from flat on the
+    /// ground at `q₀`.
+    pub flatness: Vec<FlatnessError>,
+    /// The design and its diagnostics.
+    pub design: WholeBodyLqr,
+    /// Wall-clock time of this design (s); reports only, never emitted.
+    pub seconds: f64,
+}
+
+/// The designed table.
+#[derive(Clone, Debug)]
+pub struct GainSchedule {
+    /// Contact-set names, by index.
+    pub sets: Vec<String>,
+    /// Contacts of each set (engine contacts).
+    pub set_contacts: Vec<Vec<Contact>>,
+    /// Entries sorted by `(set, schedule)`.
+    pub entries: Vec<ScheduleEntry>,
+    /// Effort limit per actuated coordinate (NU); `0` means unlimited.
+    pub effort_limit: Vec<f64>,
+    /// Warnings for the user (e.g. joints without an effort limit).
+    pub warnings: Vec<String>,
+    /// Wall-clock time of the whole schedule (s).
+    pub seconds: f64,
+}
+
+/// Why a schedule could not be designed.
+#[derive(Clone, Debug, thiserror::Error)]
+#[error("poses[{index}] \"{pose}\": {reason}")]
+pub struct ScheduleError {
+    /// Config index of the pose.
+    pub index: usize,
+    /// Its name.
+    pub pose: String,
+    /// Why.
+    pub reason: String,
+}
+
+/// Effort limits per actuated coordinate (`v` order after the base), and
+/// a warning per joint without a usable one.
+pub fn effort_limits(model: &Model) -> (Vec<f64>, Vec<String>) {
+    let nu = model.nv.saturating_sub(6);
+    let mut lim = vec![0.0; nu];
+    let mut warnings = Vec::new();
+    for b in &model.bodies {
+        if b.kind == JointKind::FreeFlyer || b.mimic.is_some() || b.idx_v < 6 {
+            continue;
+        }
+        let i = b.idx_v - 6;
+        match b.limits.effort {
+            Some(e) if e > 0.0 && e.is_finite() => lim[i] = e,
+            other => warnings.push(format!(
+                "joint \"{}\": effort limit {} — its torque is not saturated",
+                b.joint_name,
+                match other {
+                    Some(e) => format!("{e} ≤ 0 means unlimited"),
+                    None => "missing".into(),
+                }
+            )),
+        }
+    }
+    (lim, warnings)
+}
+
+fn design_one(model: &Model, rc: &ResolvedController, index: usize) -> Result<ScheduleEntry, ScheduleError> {
+    let t = Instant::now();
+    let p = &rc.poses[index];
+    let fail = |reason: String| ScheduleError { index, pose: p.name.clone(), reason };
+    let lin = |e: LinearizeError| fail(e.to_string());
+    let contacts: Vec<Contact> = rc.sets[p.set].1.iter().map(|&c| rc.contacts[c].contact).collect();
+    let anchor = contacts.first().map(|c| c.frame()).ok_or_else(|| fail("empty contact set".into()))?;
+    let others: Vec<usize> = contacts.iter().skip(1).map(|c| c.frame()).collect();
+    let nominal = nominal_pose_on_ground(model, &p.joints, anchor, &others).map_err(lin)?;
+    for f in &nominal.others {
+        if f.height.abs() > FLAT_TOL || f.tilt.abs() > FLAT_TOL {
+            return Err(fail(format!(
+                "frame \"{}\" is {:.3e} m above the ground and tilted {:.3e} rad when frame \"{}\" is flat on it: adjust the leg joints",
+                model.frames[f.frame].name, f.height, f.tilt, model.frames[anchor].name
+            )));
+        }
+    }
+    let design = design_lqr(model, &nominal.q, &contacts, &rc.options).map_err(lin)?;
+    Ok(ScheduleEntry {
+        pose: p.name.clone(),
+        set: p.set,
+        schedule: p.schedule,
+        q0: nominal.q.clone(),
+        tau0: design.feedforward.tau.iter().copied().collect(),
+        k: design.k.clone(),
+        flatness: nominal.others,
+        design,
+        seconds: t.elapsed().as_secs_f64(),
+    })
+}
+
+/// Designs every pose of `rc` (in parallel) and sorts the table.
+pub fn design_schedule(model: &Model, rc: &ResolvedController) -> Result<GainSchedule, ScheduleError> {
+    let t = Instant::now();
+    let results: Vec<Result<ScheduleEntry, ScheduleError>> =
+        (0..rc.poses.len()).into_par_iter().map(|i| design_one(model, rc, i)).collect();
+    let mut entries = Vec::with_capacity(results.len());
+    for r in results {
+        entries.push(r?);
+    }
+    // Stable: equal keys cannot occur (spec::resolve rejects them).
+    entries.sort_by(|a, b| a.set.cmp(&b.set).then(a.schedule.total_cmp(&b.schedule)));
+    let (effort_limit, warnings) = effort_limits(model);
+    Ok(GainSchedule {
+        sets: rc.sets.iter().map(|(n, _)| n.clone()).collect(),
+        set_contacts: rc.sets.iter().map(|(_, c)| c.iter().map(|&k| rc.contacts[k].contact).collect()).collect(),
+        entries,
+        effort_limit,
+        warnings,
+        seconds: t.elapsed().as_secs_f64(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::spec::{resolve, ContactKind, ContactSetSpec, ContactSpec, ControllerSpec, PoseSpec};
+    use crate::model::urdf::{load, LoadOptions};
+
+    #[test]
+    fn schedule_humanoid38_two_sets_sorted() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/robots/humanoid38.urdf");
+        let m = load(path, &LoadOptions::default()).unwrap();
+        let contacts: Vec<ContactSpec> = ["l_sole", "r_sole"]
+            .iter()
+            .map(|n| ContactSpec { name: n.to_string(), frame: None, kind: ContactKind::Flat, corners: vec![] })
+            .collect();
+        let sets = vec![
+            ContactSetSpec { name: "double".into(), contacts: vec!["l_sole".into(), "r_sole".into()] },
+            ContactSetSpec { name: "left".into(), contacts: vec!["l_sole".into()] },
+        ];
+        let pose = |name: &str, set: &str, s: f64| PoseSpec { name: name.into(), set: set.into(), schedule: s, joints: Default::default() };
+        let poses = vec![pose("b", "double", 1.0), pose("l", "left", 0.0), pose("a", "double", -1.0)];
+        let rc = resolve(&m, &ControllerSpec::default(), &contacts, &sets, &poses).unwrap();
+        let s = design_schedule(&m, &rc).unwrap();
+        let order: Vec<&str> = s.entries.iter().map(|e| e.pose.as_str()).collect();
+        assert_eq!(order, ["a", "b", "l"]);
+        let nu = m.nv - 6;
+        for e in &s.entries {
+            assert_eq!(e.k.shape(), (nu, 2 * m.nv));
+            assert_eq!(e.tau0.len(), nu);
+            assert!(e.design.reduced.residual_rel <= 1e-9);
+            assert!(e.design.sampled_spectral_radius.unwrap() < 1.0);
+        }
+        // Same pose, same set: the same design, whatever the thread.
+        assert_eq!(s.entries[0].k, s.entries[1].k);
+        assert_eq!(s.effort_limit.len(), nu);
+        assert!(s.effort_limit.iter().all(|&l| l > 0.0), "humanoid38 has effort limits everywhere");
+    }
+}

@@ -1,0 +1,380 @@
+//! The controller part of a config file: contacts, contact sets, nominal
+//! poses and the controller's kind and weights (the `[[contacts]]`,
+//! `[[contact_sets]]`, `[[poses]]` and `[controller]` tables of a TOML
+//! config; see the README's config reference), and its resolution against
+//! a loaded model into frame indices, `q` vectors and design options.
+//!
+//! Every error names the config file, the table entry and the reason.
+
+use crate::control::design::DesignOptions;
+use crate::engine::contact::Contact;
+use crate::model::{JointKind, Model};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// Kind of a contact.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ContactKind {
+    /// A flat 6-D contact (a sole): position and orientation held.
+    Flat,
+    /// A 3-D point contact: position held (world-aligned rows).
+    Point,
+}
+
+/// `[[contacts]]`: one contact the robot can make.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSpec {
+    /// Name used by `[[contact_sets]]`.
+    pub name: String,
+    /// The frame (link or joint frame of the URDF); default: `name`.
+    #[serde(default)]
+    pub frame: Option<String>,
+    /// `"flat"` (6-D) or `"point"` (3-D).
+    pub kind: ContactKind,
+    /// Flat contacts: the sole's corner points in the contact frame (m), in
+    /// order around the sole, at least three; used for the CoP report.
+    /// Empty: no CoP check.
+    #[serde(default)]
+    pub corners: Vec<[f64; 3]>,
+}
+
+/// `[[contact_sets]]`: contacts held together (double support, …).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSetSpec {
+    /// Name of the set; the emitted crate gets a `controller::set::NAME`.
+    pub name: String,
+    /// Names of `[[contacts]]`; the first is the anchor of the nominal
+    /// pose (its frame is put flat at the world origin's height).
+    pub contacts: Vec<String>,
+}
+
+/// `[[poses]]`: one nominal pose, one entry of the gain table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoseSpec {
+    /// Name of the pose (reports, `controller.json`).
+    pub name: String,
+    /// The contact set held at this pose.
+    pub set: String,
+    /// Value of the scheduling variable at this pose (default 0); the
+    /// entries of one set must have distinct values.
+    #[serde(default)]
+    pub schedule: f64,
+    /// Joint angles (rad or m) by joint name; unnamed joints are 0.
+    #[serde(default)]
+    pub joints: BTreeMap<String, f64>,
+}
+
+/// Which controller.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControllerKind {
+    /// Joint-space costs `Q = diag(q_pos, q_vel)` (Mason 2014, §II-D).
+    #[default]
+    Lqr,
+    /// Costs on the CoM and the centroidal momentum, eqs. (19)–(27).
+    LqrMomentum,
+}
+
+/// Continuous LQR checked on the sampled loop, or a discrete LQR.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DesignKind {
+    /// CARE, then `ρ(A_d − B_d K) < 1` at `dt` is required.
+    #[default]
+    Continuous,
+    /// DARE on the ZOH-discretized realization at `dt`.
+    Discrete,
+}
+
+/// `[controller]`: kind and weights. Every field has a default.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSpec {
+    /// `"lqr"` (default) or `"lqr-momentum"`.
+    #[serde(default)]
+    pub kind: ControllerKind,
+    /// `"continuous"` (default) or `"discrete"`.
+    #[serde(default)]
+    pub design: DesignKind,
+    /// Control period (s); default 0.001.
+    #[serde(default)]
+    pub dt: Option<f64>,
+    /// Finite-difference step of the linearization; default 1e-4.
+    #[serde(default)]
+    pub epsilon: Option<f64>,
+    /// Joint-space weight on every `Δθ` (`lqr`); default 100.
+    #[serde(default)]
+    pub q_pos: Option<f64>,
+    /// Joint-space weight on every `Δθ̇` (`lqr`); default 0.01.
+    #[serde(default)]
+    pub q_vel: Option<f64>,
+    /// Weight on every torque; default 1.
+    #[serde(default)]
+    pub r: Option<f64>,
+    /// `lqr-momentum`: diagonal of `Q_com` (on the CoM position, m⁻²).
+    #[serde(default)]
+    pub q_com: Option<[f64; 3]>,
+    /// `lqr-momentum`: diagonal of `Q_G` on `h_G = [linear; angular]`.
+    #[serde(default)]
+    pub q_momentum: Option<[f64; 6]>,
+    /// `lqr-momentum`: regularization `Q_R` on every `Δθ`.
+    #[serde(default)]
+    pub q_reg_pos: Option<f64>,
+    /// `lqr-momentum`: regularization `Q_R` on every `Δθ̇`.
+    #[serde(default)]
+    pub q_reg_vel: Option<f64>,
+}
+
+/// A contact resolved against the model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResolvedContact {
+    /// Its name.
+    pub name: String,
+    /// The engine's contact.
+    pub contact: Contact,
+    /// Sole corners (flat contacts; may be empty).
+    pub corners: Vec<[f64; 3]>,
+}
+
+/// A pose resolved against the model.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResolvedPose {
+    /// Its name.
+    pub name: String,
+    /// Index into [`ResolvedController::sets`].
+    pub set: usize,
+    /// Scheduling value.
+    pub schedule: f64,
+    /// Joint coordinates `q[7..]`.
+    pub joints: Vec<f64>,
+}
+
+/// The controller part of a config, resolved against a model.
+#[derive(Clone, Debug)]
+pub struct ResolvedController {
+    /// Every contact.
+    pub contacts: Vec<ResolvedContact>,
+    /// Contact sets: name and indices into `contacts`.
+    pub sets: Vec<(String, Vec<usize>)>,
+    /// The poses, in config order.
+    pub poses: Vec<ResolvedPose>,
+    /// Design options.
+    pub options: DesignOptions,
+    /// The controller section as written.
+    pub spec: ControllerSpec,
+}
+
+/// Why the controller part of a config is wrong: `element` names the table
+/// entry (e.g. `poses[2] "squat_3"`).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{element}: {reason}")]
+pub struct SpecError {
+    /// The entry.
+    pub element: String,
+    /// Why.
+    pub reason: String,
+}
+
+fn err(element: impl Into<String>, reason: impl Into<String>) -> SpecError {
+    SpecError { element: element.into(), reason: reason.into() }
+}
+
+fn positive(element: &str, what: &str, x: Option<f64>, default: f64) -> Result<f64, SpecError> {
+    let v = x.unwrap_or(default);
+    if !(v > 0.0 && v.is_finite()) {
+        return Err(err(element, format!("{what} = {v} must be positive and finite")));
+    }
+    Ok(v)
+}
+
+/// Resolves the controller tables of a config against `model`.
+pub fn resolve(
+    model: &Model,
+    controller: &ControllerSpec,
+    contacts: &[ContactSpec],
+    sets: &[ContactSetSpec],
+    poses: &[PoseSpec],
+) -> Result<ResolvedController, SpecError> {
+    if poses.is_empty() {
+        return Err(err("poses", "a [controller] needs at least one [[poses]] entry"));
+    }
+    if sets.is_empty() {
+        return Err(err("contact_sets", "a [controller] needs at least one [[contact_sets]] entry"));
+    }
+    let mut rc = Vec::new();
+    for (i, c) in contacts.iter().enumerate() {
+        let el = format!("contacts[{i}] \"{}\"", c.name);
+        if rc.iter().any(|r: &ResolvedContact| r.name == c.name) {
+            return Err(err(el, "duplicate contact name"));
+        }
+        let fname = c.frame.as_deref().unwrap_or(&c.name);
+        let frame = model
+            .frame_id(fname)
+            .ok_or_else(|| err(&el, format!("no frame named \"{fname}\" in robot \"{}\"", model.name)))?;
+        let contact = match c.kind {
+            ContactKind::Flat => Contact::Flat6D { frame },
+            ContactKind::Point => Contact::Point3D { frame },
+        };
+        if c.kind == ContactKind::Point && !c.corners.is_empty() {
+            return Err(err(el, "corners are for flat contacts only"));
+        }
+        if !c.corners.is_empty() && c.corners.len() < 3 {
+            return Err(err(el, format!("a sole needs at least 3 corners, got {}", c.corners.len())));
+        }
+        if c.corners.iter().flatten().any(|x| !x.is_finite()) {
+            return Err(err(el, "a corner coordinate is not finite"));
+        }
+        rc.push(ResolvedContact { name: c.name.clone(), contact, corners: c.corners.clone() });
+    }
+    let mut rs: Vec<(String, Vec<usize>)> = Vec::new();
+    for (i, s) in sets.iter().enumerate() {
+        let el = format!("contact_sets[{i}] \"{}\"", s.name);
+        if rs.iter().any(|(n, _)| *n == s.name) {
+            return Err(err(el, "duplicate set name"));
+        }
+        if s.contacts.is_empty() {
+            return Err(err(el, "a contact set needs at least one contact"));
+        }
+        let mut idx = Vec::new();
+        for n in &s.contacts {
+            let k = rc
+                .iter()
+                .position(|c| c.name == *n)
+                .ok_or_else(|| err(&el, format!("no [[contacts]] entry named \"{n}\"")))?;
+            if idx.contains(&k) {
+                return Err(err(&el, format!("contact \"{n}\" listed twice")));
+            }
+            idx.push(k);
+        }
+        rs.push((s.name.clone(), idx));
+    }
+    if rs.len() > u16::MAX as usize {
+        return Err(err("contact_sets", "too many sets"));
+    }
+    // Joint name → (q index, kind), over the joints with coordinates.
+    let joints: BTreeMap<&str, (usize, JointKind)> = model
+        .bodies
+        .iter()
+        .filter(|b| b.kind != JointKind::FreeFlyer && b.mimic.is_none())
+        .map(|b| (b.joint_name.as_str(), (b.idx_q, b.kind)))
+        .collect();
+    let base_nq = if model.nq >= 7 && model.bodies.first().map(|b| b.kind) == Some(JointKind::FreeFlyer) {
+        7
+    } else {
+        return Err(err("controller", format!("robot \"{}\" has no free-flyer base: the controller design needs one (fixed_base = false)", model.name)));
+    };
+    let neutral = model.neutral();
+    let mut rp: Vec<ResolvedPose> = Vec::new();
+    for (i, p) in poses.iter().enumerate() {
+        let el = format!("poses[{i}] \"{}\"", p.name);
+        if rp.iter().any(|r| r.name == p.name) {
+            return Err(err(el, "duplicate pose name"));
+        }
+        let set = rs
+            .iter()
+            .position(|(n, _)| *n == p.set)
+            .ok_or_else(|| err(&el, format!("no [[contact_sets]] entry named \"{}\"", p.set)))?;
+        if !p.schedule.is_finite() {
+            return Err(err(el, format!("schedule = {} is not finite", p.schedule)));
+        }
+        if let Some(o) = rp.iter().find(|r| r.set == set && r.schedule == p.schedule) {
+            return Err(err(
+                el,
+                format!("schedule = {} repeats that of pose \"{}\" of the same set; entries of a set need distinct values", p.schedule, o.name),
+            ));
+        }
+        let mut q = neutral.clone();
+        for (name, &angle) in &p.joints {
+            let &(iq, kind) = joints
+                .get(name.as_str())
+                .ok_or_else(|| err(&el, format!("joints: \"{name}\" is not a joint of robot \"{}\" with a coordinate of its own", model.name)))?;
+            if !angle.is_finite() {
+                return Err(err(&el, format!("joints: \"{name}\" = {angle} is not finite")));
+            }
+            // Continuous joints have one angle coordinate too (README: conventions).
+            let _ = kind;
+            q[iq] = angle;
+        }
+        rp.push(ResolvedPose { name: p.name.clone(), set, schedule: p.schedule, joints: q[base_nq..].to_vec() });
+    }
+    let el = "controller";
+    let mut options = DesignOptions::default();
+    options.r = positive(el, "r", controller.r, options.r)?;
+    options.q_pos = positive(el, "q_pos", controller.q_pos, options.q_pos)?;
+    options.q_vel = positive(el, "q_vel", controller.q_vel, options.q_vel)?;
+    options.epsilon = positive(el, "epsilon", controller.epsilon, options.epsilon)?;
+    options.dt = Some(positive(el, "dt", controller.dt, options.dt.unwrap_or(1e-3))?);
+    Ok(ResolvedController { contacts: rc, sets: rs, poses: rp, options, spec: controller.clone() })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::urdf::{load, LoadOptions};
+
+    fn humanoid() -> Model {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/robots/humanoid38.urdf");
+        load(path, &LoadOptions::default()).expect("humanoid38 loads")
+    }
+
+    fn soles() -> Vec<ContactSpec> {
+        ["l_sole", "r_sole"]
+            .iter()
+            .map(|n| ContactSpec { name: n.to_string(), frame: None, kind: ContactKind::Flat, corners: vec![] })
+            .collect()
+    }
+
+    fn double() -> Vec<ContactSetSpec> {
+        vec![ContactSetSpec { name: "double".into(), contacts: vec!["l_sole".into(), "r_sole".into()] }]
+    }
+
+    fn pose(name: &str, schedule: f64, joints: &[(&str, f64)]) -> PoseSpec {
+        PoseSpec {
+            name: name.into(),
+            set: "double".into(),
+            schedule,
+            joints: joints.iter().map(|(n, a)| (n.to_string(), *a)).collect(),
+        }
+    }
+
+    #[test]
+    fn spec_resolves_humanoid38() {
+        let m = humanoid();
+        let r = resolve(&m, &ControllerSpec::default(), &soles(), &double(), &[pose("stand", 0.0, &[])]).unwrap();
+        assert_eq!(r.sets, vec![("double".to_string(), vec![0, 1])]);
+        assert_eq!(r.poses[0].joints.len(), m.nq - 7);
+        assert_eq!(r.options, DesignOptions::default());
+        let knee = m.bodies.iter().find(|b| b.joint_name.contains("knee")).unwrap();
+        let r = resolve(&m, &ControllerSpec::default(), &soles(), &double(), &[pose("bent", 1.0, &[(&knee.joint_name, 0.4)])]).unwrap();
+        assert_eq!(r.poses[0].joints[knee.idx_q - 7], 0.4);
+    }
+
+    #[test]
+    fn spec_errors_name_the_entry() {
+        let m = humanoid();
+        let c = ControllerSpec::default();
+        let e = resolve(&m, &c, &soles(), &double(), &[pose("p", 0.0, &[("no_such_joint", 0.1)])]).unwrap_err();
+        assert!(e.element == "poses[0] \"p\"" && e.reason.contains("no_such_joint"), "{e}");
+        let e = resolve(&m, &c, &soles(), &double(), &[pose("a", 0.0, &[]), pose("b", 0.0, &[])]).unwrap_err();
+        assert!(e.reason.contains("distinct"), "{e}");
+        let mut bad = soles();
+        bad[1].frame = Some("r_soel".into());
+        let e = resolve(&m, &c, &bad, &double(), &[pose("p", 0.0, &[])]).unwrap_err();
+        assert!(e.element.starts_with("contacts[1]") && e.reason.contains("r_soel"), "{e}");
+        let sets = vec![ContactSetSpec { name: "double".into(), contacts: vec!["l_sole".into(), "left".into()] }];
+        let e = resolve(&m, &c, &soles(), &sets, &[pose("p", 0.0, &[])]).unwrap_err();
+        assert!(e.reason.contains("\"left\""), "{e}");
+        let e = resolve(&m, &ControllerSpec { r: Some(-1.0), ..c.clone() }, &soles(), &double(), &[pose("p", 0.0, &[])]).unwrap_err();
+        assert!(e.reason.contains("r = -1"), "{e}");
+        let e = resolve(&m, &c, &soles(), &double(), &[]).unwrap_err();
+        assert!(e.reason.contains("[[poses]]"), "{e}");
+        let mut two = soles();
+        two[0].corners = vec![[0.0; 3]; 2];
+        let e = resolve(&m, &c, &two, &double(), &[pose("p", 0.0, &[])]).unwrap_err();
+        assert!(e.reason.contains("3 corners"), "{e}");
+    }
+}
