@@ -16,10 +16,15 @@
 //! and in the crate: `mod robot { include!(concat!(env!("OUT_DIR"), "/humanoid38.rs")); }`
 //! (the crate needs `libm = "0.2"`).
 
-use crate::emit::krate::{cargo_toml, equivalence_rs, lib_rs, CrateSpec};
+use crate::emit::krate::{cargo_toml, controller_rs, equivalence_rs, lib_rs, CrateSpec};
 use crate::emit::{module::emit_module, programs, ScalarType};
 use crate::model::urdf::{load, LoadOptions};
 use crate::model::{FrameKind, Model};
+use crate::control::schedule::{design_schedule, GainSchedule};
+use crate::control::spec::{resolve, ContactSetSpec, ContactSpec, ControllerSpec, PoseSpec, ResolvedController};
+use crate::control::heatmap::write_png;
+use crate::control::report::controller_json;
+use crate::emit::controller::emit_controller;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -62,9 +67,25 @@ pub struct Config {
     /// Cargo package / module name; default: the robot name, sanitised.
     #[serde(default)]
     pub name: Option<String>,
+    /// Contacts the robot can make (`[[contacts]]`).
+    #[serde(default)]
+    pub contacts: Vec<ContactSpec>,
+    /// Named sets of contacts held together (`[[contact_sets]]`).
+    #[serde(default)]
+    pub contact_sets: Vec<ContactSetSpec>,
+    /// Nominal poses, one gain-table entry each (`[[poses]]`).
+    #[serde(default)]
+    pub poses: Vec<PoseSpec>,
+    /// The whole-body controller (`[controller]`); none: dynamics only.
+    #[serde(default)]
+    pub controller: Option<ControllerSpec>,
     /// Where `compile()` writes (default: `$OUT_DIR`).
     #[serde(skip)]
     pub out_dir: Option<PathBuf>,
+    /// The TOML file this config was read from, if any (for errors and
+    /// `cargo:rerun-if-changed`).
+    #[serde(skip)]
+    pub source: Option<PathBuf>,
 }
 
 /// Why generation failed.
@@ -126,6 +147,39 @@ pub struct Generated {
     pub frames: Vec<String>,
     /// Per-function operation counts.
     pub op_counts: Vec<(String, crate::emit::OpCounts)>,
+    /// The designed controller, if the config has one.
+    pub controller: Option<Controller>,
+}
+
+/// A designed controller: the resolved config tables and the gain schedule.
+#[derive(Clone, Debug)]
+pub struct Controller {
+    /// The config's controller tables, resolved against the model.
+    pub resolved: ResolvedController,
+    /// The designed table.
+    pub schedule: GainSchedule,
+}
+
+/// Expands `${VAR}` in a config path (e.g. `${EXAMPLE_ROBOT_DATA}/talos_data/…`
+/// for URDFs installed by pip, which are never copied into a repository).
+fn expand_env(p: &Path, file: &str) -> Result<PathBuf, GenerateError> {
+    let s = p.to_string_lossy();
+    let mut out = String::new();
+    let mut rest: &str = &s;
+    while let Some(i) = rest.find("${") {
+        out.push_str(&rest[..i]);
+        let tail = &rest[i + 2..];
+        let j = tail.find('}').ok_or_else(|| GenerateError::Config { file: file.into(), reason: format!("urdf = \"{s}\": unclosed ${{") })?;
+        let var = &tail[..j];
+        let val = std::env::var(var).map_err(|_| GenerateError::Config {
+            file: file.into(),
+            reason: format!("urdf = \"{s}\": environment variable {var} is not set"),
+        })?;
+        out.push_str(&val);
+        rest = &tail[j + 1..];
+    }
+    out.push_str(rest);
+    Ok(PathBuf::from(out))
 }
 
 impl Config {
@@ -139,7 +193,12 @@ impl Config {
             frames: Vec::new(),
             lenient: false,
             name: None,
+            contacts: Vec::new(),
+            contact_sets: Vec::new(),
+            poses: Vec::new(),
+            controller: None,
             out_dir: None,
+            source: None,
         }
     }
 
@@ -148,9 +207,11 @@ impl Config {
         let file = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| GenerateError::Io { path: file.clone(), source: e })?;
         let mut c: Config = toml::from_str(&text).map_err(|e| GenerateError::Config { file: file.clone(), reason: e.to_string() })?;
+        c.urdf = expand_env(&c.urdf, &file)?;
         if c.urdf.is_relative() {
             c.urdf = path.parent().unwrap_or(Path::new(".")).join(&c.urdf);
         }
+        c.source = Some(path.to_path_buf());
         Ok(c)
     }
 
@@ -276,6 +337,28 @@ impl Config {
         s
     }
 
+    fn config_file(&self) -> String {
+        self.source.as_ref().unwrap_or(&self.urdf).display().to_string()
+    }
+
+    /// Resolves and designs the controller, if the config has one.
+    pub fn design_controller(&self, model: &Model) -> Result<Option<Controller>, GenerateError> {
+        let Some(spec) = &self.controller else {
+            if !self.poses.is_empty() || !self.contact_sets.is_empty() {
+                return Err(GenerateError::Config {
+                    file: self.config_file(),
+                    reason: "[[poses]] or [[contact_sets]] given without a [controller] table".into(),
+                });
+            }
+            return Ok(None);
+        };
+        let file = self.config_file();
+        let resolved = resolve(model, spec, &self.contacts, &self.contact_sets, &self.poses)
+            .map_err(|e| GenerateError::Config { file: file.clone(), reason: e.to_string() })?;
+        let schedule = design_schedule(model, &resolved).map_err(|e| GenerateError::Config { file, reason: e.to_string() })?;
+        Ok(Some(Controller { resolved, schedule }))
+    }
+
     /// Generates the module in memory.
     pub fn generate(&self) -> Result<Generated, GenerateError> {
         let model = self.load_model()?;
@@ -290,8 +373,13 @@ impl Config {
             });
         }
         let frames = self.frame_ids(&model)?;
+        let controller = self.design_controller(&model)?;
         let progs = programs::build(&model, self.scalar, &frames)?;
-        let source = emit_module(&model, self.scalar, &frames, &progs)?;
+        let mut source = emit_module(&model, self.scalar, &frames, &progs)?;
+        if let Some(c) = &controller {
+            source.push('\n');
+            source.push_str(&emit_controller(&model, self.scalar, &c.schedule)?);
+        }
         let op_counts = progs.iter().map(|(p, _)| (p.name.clone(), p.op_counts())).collect();
         Ok(Generated {
             name: self.package_name(&model),
@@ -299,6 +387,7 @@ impl Config {
             model,
             source,
             op_counts,
+            controller,
         })
     }
 
@@ -311,6 +400,9 @@ impl Config {
             None => PathBuf::from(std::env::var_os("OUT_DIR").ok_or(GenerateError::NoOutDir)?),
         };
         println!("cargo:rerun-if-changed={}", self.urdf.display());
+        if let Some(src) = &self.source {
+            println!("cargo:rerun-if-changed={}", src.display());
+        }
         let g = self.generate()?;
         let path = dir.join(format!("{}.rs", g.name));
         write_file_if_changed(&path, &g.source)?;
@@ -325,6 +417,23 @@ impl Config {
             .map_err(|e| GenerateError::Io { path: self.urdf.display().to_string(), source: e })?;
         let urdf = urdf.display().to_string();
         let engine = env!("CARGO_MANIFEST_DIR");
+        let runtime = concat!(env!("CARGO_MANIFEST_DIR"), "/../runtime");
+        let runtime = std::fs::canonicalize(runtime).map(|p| p.display().to_string()).unwrap_or_else(|_| runtime.to_string());
+        let config = match (&g.controller, &self.source) {
+            (Some(_), Some(src)) => Some(
+                std::fs::canonicalize(src)
+                    .map_err(|e| GenerateError::Io { path: src.display().to_string(), source: e })?
+                    .display()
+                    .to_string(),
+            ),
+            (Some(_), None) => {
+                return Err(GenerateError::Config {
+                    file: self.urdf.display().to_string(),
+                    reason: "a crate with a controller must be generated from a TOML config (its test re-designs the controller from it)".into(),
+                })
+            }
+            _ => None,
+        };
         let spec = CrateSpec {
             package: &g.name,
             robot: &g.model.name,
@@ -335,11 +444,28 @@ impl Config {
             scalar: self.scalar,
             frames: &g.frames,
             engine_path: engine,
+            config: config.as_deref(),
+            runtime_path: &runtime,
         };
         write_file_if_changed(&dir.join("Cargo.toml"), &cargo_toml(&spec)?)?;
         write_file_if_changed(&dir.join("src/lib.rs"), &lib_rs(&spec)?)?;
         write_file_if_changed(&dir.join("src/dynamics.rs"), &g.source)?;
         write_file_if_changed(&dir.join("tests/equivalence.rs"), &equivalence_rs(&spec)?)?;
+        if let Some(c) = &g.controller {
+            write_file_if_changed(&dir.join("tests/controller.rs"), &controller_rs(&spec)?)?;
+            let json = controller_json(&g.model, &c.resolved, &c.schedule, &self.urdf.display().to_string());
+            let text = serde_json::to_string_pretty(&json)
+                .map_err(|e| GenerateError::Config { file: self.config_file(), reason: format!("controller.json: {e}") })?;
+            write_file_if_changed(&dir.join("controller.json"), &(text + "\n"))?;
+            for e in &c.schedule.entries {
+                let mut png = Vec::new();
+                // Position gains: torques by the NV position states.
+                let kp = e.k.columns(0, g.model.nv).clone_owned();
+                write_png(&mut png, &kp, 6)
+                    .map_err(|err| GenerateError::Config { file: self.config_file(), reason: format!("poses \"{}\": {err}", e.pose) })?;
+                write_bytes_if_changed(&dir.join("heatmaps").join(format!("{}.png", e.pose)), &png)?;
+            }
+        }
         Ok(g)
     }
 }
@@ -347,9 +473,14 @@ impl Config {
 /// Writes `content` to `path` unless it already holds exactly that, so
 /// builds that depend on the file don't rerun (prost-build's habit).
 pub fn write_file_if_changed(path: &Path, content: &str) -> Result<(), GenerateError> {
+    write_bytes_if_changed(path, content.as_bytes())
+}
+
+/// [`write_file_if_changed`] for bytes.
+pub fn write_bytes_if_changed(path: &Path, content: &[u8]) -> Result<(), GenerateError> {
     let io = |e| GenerateError::Io { path: path.display().to_string(), source: e };
     if let Ok(old) = std::fs::read(path) {
-        if old == content.as_bytes() {
+        if old == content {
             return Ok(());
         }
     }

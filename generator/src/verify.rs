@@ -167,6 +167,9 @@ pub struct Spec {
     /// Frames with a `frame_placement_*` function.
     #[serde(default)]
     pub frames: Vec<String>,
+    /// The controller config (TOML), for crates with a controller.
+    #[serde(default)]
+    pub config: Option<PathBuf>,
 }
 
 #[derive(serde::Deserialize)]
@@ -192,7 +195,23 @@ impl Spec {
         if spec.urdf.is_relative() {
             spec.urdf = manifest_dir.join(&spec.urdf);
         }
+        if let Some(c) = &spec.config {
+            if c.is_relative() {
+                spec.config = Some(manifest_dir.join(c));
+            }
+        }
         Ok(spec)
+    }
+
+    /// Designs the controller of the crate's config (`config` in the
+    /// metadata) for `model`, as the generator did.
+    pub fn design_controller(&self, model: &Model) -> Result<crate::config::Controller, String> {
+        let path = self.config.as_ref().ok_or("[package.metadata.tauforge] has no `config`: this crate has no controller")?;
+        let config = crate::config::Config::from_toml_file(path).map_err(|e| e.to_string())?;
+        config
+            .design_controller(model)
+            .map_err(|e| e.to_string())?
+            .ok_or_else(|| format!("{}: no [controller] table", path.display()))
     }
 
     /// Loads the robot the crate was generated from.

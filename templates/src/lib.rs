@@ -6,4 +6,4 @@
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
 
-include!("../../tests/golden/expected/pendulum.rs");
+include!(concat!(env!("OUT_DIR"), "/robot.rs"));

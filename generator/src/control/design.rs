@@ -80,6 +80,11 @@ pub struct WholeBodyLqr {
     pub realization: Realization,
     /// The continuous LQR on the realization (`k` is `K_r`).
     pub reduced: LqrDesign,
+    /// The state cost `Q` in full coordinates (2NV × 2NV); the realization's
+    /// is `VᵀQV` with `V` = `realization.basis`.
+    pub q_cost: DMatrix<f64>,
+    /// The input cost `R` (NU × NU).
+    pub r_cost: DMatrix<f64>,
     /// `ρ(A_d − B_dK_r)` of the sampled realization, if `dt` was given.
     pub sampled_spectral_radius: Option<f64>,
     /// `(cond, cond_nonzero)` of the unprojected `A` (eq. (12)).
@@ -235,6 +240,8 @@ pub fn design_lqr(
         projection: proj,
         realization,
         reduced,
+        q_cost: q,
+        r_cost: r,
         sampled_spectral_radius: rho,
         cond_a_unprojected,
         cond_a_projected,

@@ -7,6 +7,7 @@
 //! - [`krate`]: the complete crate around it, from the hand-written parts
 //!   in `templates/`.
 
+pub mod controller;
 pub mod ir;
 pub mod krate;
 pub mod module;
