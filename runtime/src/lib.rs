@@ -9,6 +9,11 @@
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
+#[cfg(test)]
+extern crate std;
+
+pub mod control;
 pub mod scalar;
 
+pub use control::Real;
 pub use scalar::Scalar;
