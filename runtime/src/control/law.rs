@@ -266,3 +266,494 @@ impl<T: Real> Controller<'_, T> {
         self.step(set, schedule, q, v, &mut scratch, tau)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::integrate_chart;
+    use super::super::test_rng::Rng;
+    use super::*;
+    use std::vec::Vec;
+
+    const LAYOUT: [Coord; 3] = [Coord::FreeFlyer, Coord::Scalar, Coord::Unit2];
+    const NQ: usize = 10;
+    const NV: usize = 8;
+    const NU: usize = 2;
+    const W: usize = 2 * NV;
+    const UNLIMITED: [f64; NU] = [0.0, f64::INFINITY];
+
+    /// Owned data for one random entry.
+    struct Data {
+        q0: [f64; NQ],
+        tau0: [f64; NU],
+        k: [f64; NU * W],
+    }
+
+    fn random_q(rng: &mut Rng) -> [f64; NQ] {
+        let a = rng.quat();
+        let t = rng.range(-3.0, 3.0);
+        [
+            rng.range(-0.5, 0.5),
+            rng.range(-0.5, 0.5),
+            rng.range(0.5, 1.0),
+            a[0],
+            a[1],
+            a[2],
+            a[3],
+            rng.range(-1.0, 1.0),
+            libm::cos(t),
+            libm::sin(t),
+        ]
+    }
+
+    fn random_data(rng: &mut Rng) -> Data {
+        let mut tau0 = [0.0; NU];
+        tau0.iter_mut().for_each(|x| *x = rng.range(-5.0, 5.0));
+        let mut k = [0.0; NU * W];
+        k.iter_mut().for_each(|x| *x = rng.range(-20.0, 20.0));
+        Data {
+            q0: random_q(rng),
+            tau0,
+            k,
+        }
+    }
+
+    fn entry(set: u16, schedule: f64, d: &Data) -> GainEntry<'_, f64> {
+        GainEntry {
+            set,
+            schedule,
+            q0: &d.q0,
+            tau0: &d.tau0,
+            k: &d.k,
+        }
+    }
+
+    /// A state near the nominal of `d`.
+    fn near(rng: &mut Rng, q0: &[f64; NQ]) -> ([f64; NQ], [f64; NV]) {
+        let mut dq = [0.0; NV];
+        dq.iter_mut().for_each(|x| *x = rng.range(-0.3, 0.3));
+        let mut q = [0.0; NQ];
+        integrate_chart(&LAYOUT, q0, &dq, &mut q).unwrap();
+        let mut v = [0.0; NV];
+        v.iter_mut().for_each(|x| *x = rng.range(-1.0, 1.0));
+        (q, v)
+    }
+
+    fn plain(e: &GainEntry<'_, f64>, q: &[f64], v: &[f64]) -> [f64; NU] {
+        let mut tau = [0.0; NU];
+        law(e, &LAYOUT, q, v, &mut [0.0; NV], &mut tau).unwrap();
+        tau
+    }
+
+    fn run(
+        table: &[GainEntry<'_, f64>],
+        s: f64,
+        q: &[f64],
+        v: &[f64],
+        lim: &[f64],
+    ) -> (Result<Status, TickError>, [f64; NU]) {
+        let mut tau = [7.0; NU];
+        let r = step(table, &LAYOUT, 0, s, q, v, lim, &mut [0.0; NV], &mut tau);
+        (r, tau)
+    }
+
+    fn bits(t: &[f64]) -> Vec<u64> {
+        t.iter().map(|x| x.to_bits()).collect()
+    }
+
+    #[test]
+    #[allow(clippy::needless_range_loop)] // the reference is written with indices on purpose
+    fn law_single_entry_is_tau0_minus_kx() {
+        let mut rng = Rng::new(1);
+        let d = random_data(&mut rng);
+        let table = [entry(0, 0.3, &d)];
+        for s in [-1.0, 0.3, 2.0] {
+            let (q, v) = near(&mut rng, &d.q0);
+            let (r, tau) = run(&table, s, &q, &v, &UNLIMITED);
+            assert_eq!(r, Ok(Status::Ok));
+            // Independent evaluation: x = [q ⊖ q0; v], τ0 − K·x left to right.
+            let mut dth = [0.0; NV];
+            difference(&LAYOUT, &d.q0, &q, &mut dth).unwrap();
+            let x: Vec<f64> = dth.iter().chain(&v).copied().collect();
+            for (row, t) in tau.iter().enumerate() {
+                let mut acc = 0.0;
+                for c in 0..W {
+                    acc += d.k[row * W + c] * x[c];
+                }
+                assert_eq!(t.to_bits(), (d.tau0[row] - acc).to_bits());
+            }
+            assert_eq!(bits(&tau), bits(&plain(&table[0], &q, &v)));
+        }
+    }
+
+    #[test]
+    fn law_exact_schedule_points_equal_the_plain_law() {
+        let mut rng = Rng::new(2);
+        let ds: Vec<Data> = (0..3).map(|_| random_data(&mut rng)).collect();
+        let table = [
+            entry(0, -1.0, &ds[0]),
+            entry(0, 0.5, &ds[1]),
+            entry(0, 2.0, &ds[2]),
+        ];
+        assert_eq!(check_table(&table, &LAYOUT, NU), Ok(()));
+        for (e, d) in table.iter().zip(&ds) {
+            let (q, v) = near(&mut rng, &d.q0);
+            let (r, tau) = run(&table, e.schedule, &q, &v, &UNLIMITED);
+            assert_eq!(r, Ok(Status::Ok));
+            assert_eq!(bits(&tau), bits(&plain(e, &q, &v)));
+        }
+        // Clamped ends are the end laws exactly.
+        let (q, v) = near(&mut rng, &ds[2].q0);
+        assert_eq!(
+            bits(&run(&table, 9.0, &q, &v, &UNLIMITED).1),
+            bits(&plain(&table[2], &q, &v))
+        );
+        assert_eq!(
+            bits(&run(&table, -9.0, &q, &v, &UNLIMITED).1),
+            bits(&plain(&table[0], &q, &v))
+        );
+    }
+
+    #[test]
+    fn law_interpolates_the_two_laws_outputs() {
+        let mut rng = Rng::new(3);
+        let ds: Vec<Data> = (0..2).map(|_| random_data(&mut rng)).collect();
+        let table = [entry(0, 1.0, &ds[0]), entry(0, 3.0, &ds[1])];
+        let (q, v) = near(&mut rng, &ds[0].q0);
+        let (ti, tj) = (plain(&table[0], &q, &v), plain(&table[1], &q, &v));
+        for (s, w) in [(1.5, 0.25), (2.0, 0.5), (2.9, (2.9 - 1.0) / 2.0)] {
+            let (r, tau) = run(&table, s, &q, &v, &UNLIMITED);
+            assert_eq!(r, Ok(Status::Ok));
+            for r in 0..NU {
+                assert_eq!(
+                    tau[r].to_bits(),
+                    ((1.0 - w) * ti[r] + w * tj[r]).to_bits(),
+                    "s = {s}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn law_equals_interpolated_gains_when_nominals_coincide() {
+        let mut rng = Rng::new(4);
+        let a = random_data(&mut rng);
+        let mut b = random_data(&mut rng);
+        b.q0 = a.q0;
+        let w = 0.3;
+        let mut m = Data {
+            q0: a.q0,
+            tau0: [0.0; NU],
+            k: [0.0; NU * W],
+        };
+        for i in 0..NU {
+            m.tau0[i] = (1.0 - w) * a.tau0[i] + w * b.tau0[i];
+        }
+        for i in 0..NU * W {
+            m.k[i] = (1.0 - w) * a.k[i] + w * b.k[i];
+        }
+        let table = [entry(0, 0.0, &a), entry(0, 1.0, &b)];
+        let (q, v) = near(&mut rng, &a.q0);
+        let (r, tau) = run(&table, w, &q, &v, &UNLIMITED);
+        assert_eq!(r, Ok(Status::Ok));
+        let tm = plain(&entry(0, 0.0, &m), &q, &v);
+        for i in 0..NU {
+            assert!(libm::fabs(tau[i] - tm[i]) < 1e-12, "{tau:?} {tm:?}");
+        }
+    }
+
+    #[test]
+    fn law_saturation_clamps_to_limits() {
+        let d = Data {
+            q0: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0],
+            tau0: [5.0, -5.0],
+            k: [0.0; NU * W],
+        };
+        let table = [entry(0, 0.0, &d)];
+        let (q, v) = (d.q0, [0.0; NV]);
+        assert_eq!(
+            run(&table, 0.0, &q, &v, &[2.0, 3.0]),
+            (Ok(Status::Saturated), [2.0, -3.0])
+        );
+        assert_eq!(
+            run(&table, 0.0, &q, &v, &[10.0, 3.0]),
+            (Ok(Status::Saturated), [5.0, -3.0])
+        );
+        assert_eq!(
+            run(&table, 0.0, &q, &v, &[5.0, 5.0]),
+            (Ok(Status::Ok), [5.0, -5.0])
+        );
+        for lim in [
+            [0.0, -1.0],
+            [f64::NAN, f64::INFINITY],
+            [f64::NEG_INFINITY, 0.0],
+        ] {
+            assert_eq!(
+                run(&table, 0.0, &q, &v, &lim),
+                (Ok(Status::Ok), [5.0, -5.0]),
+                "{lim:?}"
+            );
+        }
+        let mut t = [3.0f32, -3.0, 9.0];
+        assert!(saturate(&mut t, &[1.0, 1.0]));
+        assert_eq!(t, [1.0, -1.0, 9.0]);
+    }
+
+    #[test]
+    fn law_nonfinite_input_is_safe_torque_off() {
+        let mut rng = Rng::new(5);
+        let d = random_data(&mut rng);
+        let table = [entry(0, 0.0, &d), entry(0, 1.0, &d)];
+        let (q, v) = near(&mut rng, &d.q0);
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for i in 0..NQ {
+                let mut qb = q;
+                qb[i] = bad;
+                assert_eq!(
+                    run(&table, 0.5, &qb, &v, &UNLIMITED),
+                    (Ok(Status::SafeTorqueOffInput), [0.0; NU])
+                );
+            }
+            for i in 0..NV {
+                let mut vb = v;
+                vb[i] = bad;
+                assert_eq!(
+                    run(&table, 0.5, &q, &vb, &UNLIMITED),
+                    (Ok(Status::SafeTorqueOffInput), [0.0; NU])
+                );
+            }
+            assert_eq!(
+                run(&table, bad, &q, &v, &UNLIMITED),
+                (Ok(Status::SafeTorqueOffInput), [0.0; NU])
+            );
+        }
+        // A zero quaternion in q names no rotation.
+        let mut qz = q;
+        qz[3..7].copy_from_slice(&[0.0; 4]);
+        assert_eq!(
+            run(&table, 0.5, &qz, &v, &UNLIMITED),
+            (Ok(Status::SafeTorqueOffInput), [0.0; NU])
+        );
+        assert!(Status::SafeTorqueOffInput.is_safe_torque_off());
+    }
+
+    #[test]
+    fn law_nonfinite_output_is_safe_torque_off() {
+        let mut rng = Rng::new(6);
+        let mut d = random_data(&mut rng);
+        d.k[W - 1] = 1e308; // × v of 1 … overflows when summed with more
+        d.k[W - 2] = 1e308;
+        let table = [entry(0, 0.0, &d)];
+        let (q, _) = near(&mut rng, &d.q0);
+        let v = [1.0; NV];
+        assert_eq!(
+            run(&table, 0.0, &q, &v, &[1.0, 1.0]),
+            (Ok(Status::SafeTorqueOffOutput), [0.0; NU])
+        );
+        // A NaN that check_table would reject also ends in safe torque off.
+        let mut d = random_data(&mut rng);
+        d.tau0[1] = f64::NAN;
+        let d2 = random_data(&mut rng);
+        let table = [entry(0, 0.0, &d), entry(0, 1.0, &d2)];
+        assert_eq!(
+            check_table(&table, &LAYOUT, NU),
+            Err(TickError::NonFiniteEntry { index: 0 })
+        );
+        let (q, v) = near(&mut rng, &d.q0);
+        // Also at w = 1 − ε, where (1 − w)·NaN still poisons the output.
+        assert_eq!(
+            run(&table, 0.999, &q, &v, &UNLIMITED),
+            (Ok(Status::SafeTorqueOffOutput), [0.0; NU])
+        );
+    }
+
+    #[test]
+    fn law_length_mismatch_and_unknown_set_are_errors_with_zero_torque() {
+        let mut rng = Rng::new(7);
+        let d = random_data(&mut rng);
+        let table = [entry(0, 0.0, &d)];
+        let (q, v) = near(&mut rng, &d.q0);
+        let z = [0.0; NU];
+        let e = |what, expected, got| {
+            Err(TickError::Length {
+                what,
+                expected,
+                got,
+            })
+        };
+        assert_eq!(
+            run(&table, 0.0, &q[..NQ - 1], &v, &UNLIMITED),
+            (e("q", NQ, NQ - 1), z)
+        );
+        assert_eq!(
+            run(&table, 0.0, &q, &[0.0; NV + 1], &UNLIMITED),
+            (e("v", NV, NV + 1), z)
+        );
+        assert_eq!(run(&table, 0.0, &q, &v, &[0.0; 3]), (e("tau", 3, NU), z));
+        let mut tau = [7.0; NU];
+        let r = step(
+            &table,
+            &LAYOUT,
+            0,
+            0.0,
+            &q,
+            &v,
+            &UNLIMITED,
+            &mut [0.0; 2],
+            &mut tau,
+        );
+        assert_eq!((r, tau), (e("scratch", NV, 2), z));
+        let r = step(
+            &table,
+            &LAYOUT,
+            4,
+            0.0,
+            &q,
+            &v,
+            &UNLIMITED,
+            &mut [0.0; NV],
+            &mut tau,
+        );
+        assert_eq!((r, tau), (Err(TickError::UnknownSet(4)), z));
+        let short = GainEntry {
+            k: &d.k[1..],
+            ..table[0]
+        };
+        assert_eq!(
+            run(&[short], 0.0, &q, &v, &UNLIMITED),
+            (
+                Err(TickError::EntryLength {
+                    index: 0,
+                    what: "k",
+                    expected: NU * W,
+                    got: NU * W - 1
+                }),
+                z
+            )
+        );
+        let short = GainEntry {
+            schedule: 1.0,
+            q0: &d.q0[..3],
+            ..table[0]
+        };
+        assert_eq!(
+            run(&[table[0], short], 0.5, &q, &v, &UNLIMITED),
+            (
+                Err(TickError::EntryLength {
+                    index: 1,
+                    what: "q0",
+                    expected: NQ,
+                    got: 3
+                }),
+                z
+            )
+        );
+        // Errors take precedence over non-finite inputs (both give zeros).
+        let mut qn = q;
+        qn[0] = f64::NAN;
+        assert_eq!(
+            run(&table, 0.0, &qn, &v[..1], &UNLIMITED),
+            (e("v", NV, 1), z)
+        );
+        // law() checks too.
+        let mut tau = [0.0; NU];
+        assert_eq!(
+            law(&table[0], &LAYOUT, &q, &v, &mut [0.0; NV], &mut tau[..1]),
+            Err(TickError::EntryLength {
+                index: 0,
+                what: "tau0",
+                expected: 1,
+                got: NU
+            })
+        );
+    }
+
+    #[test]
+    fn law_f32_and_f64_agree() {
+        let mut rng = Rng::new(8);
+        let ds: Vec<Data> = (0..2).map(|_| random_data(&mut rng)).collect();
+        let table = [entry(0, 0.0, &ds[0]), entry(0, 1.0, &ds[1])];
+        let f = |x: &[f64]| x.iter().map(|y| *y as f32).collect::<Vec<f32>>();
+        let fs: Vec<(Vec<f32>, Vec<f32>, Vec<f32>)> =
+            ds.iter().map(|d| (f(&d.q0), f(&d.tau0), f(&d.k))).collect();
+        let t32: Vec<GainEntry<'_, f32>> = fs
+            .iter()
+            .zip(&table)
+            .map(|((q0, t0, k), e)| GainEntry {
+                set: 0,
+                schedule: e.schedule as f32,
+                q0,
+                tau0: t0,
+                k,
+            })
+            .collect();
+        assert_eq!(check_table(&t32, &LAYOUT, NU), Ok(()));
+        for s in [0.0, 0.4, 1.0] {
+            let (q, v) = near(&mut rng, &ds[0].q0);
+            let (r, t64) = run(&table, s, &q, &v, &[0.0, 0.0]);
+            assert_eq!(r, Ok(Status::Ok));
+            let mut t = [9.0f32; NU];
+            let r32 = step(
+                &t32,
+                &LAYOUT,
+                0,
+                s as f32,
+                &f(&q),
+                &f(&v),
+                &[0.0, 0.0],
+                &mut [0.0; NV],
+                &mut t,
+            );
+            assert_eq!(r32, Ok(Status::Ok));
+            for i in 0..NU {
+                assert!(libm::fabs(t[i] as f64 - t64[i]) < 1e-3, "{t:?} {t64:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn law_fixed_wrapper_matches_slice_step() {
+        let mut rng = Rng::new(9);
+        let ds: Vec<Data> = (0..2).map(|_| random_data(&mut rng)).collect();
+        let table = [entry(0, 0.0, &ds[0]), entry(0, 1.0, &ds[1])];
+        let lim = [3.0, 0.0];
+        let c = Controller {
+            table: &table,
+            layout: &LAYOUT,
+            effort_limit: &lim,
+        };
+        assert_eq!(c.check(), Ok(()));
+        let (q, v) = near(&mut rng, &ds[1].q0);
+        let (r, tau) = run(&table, 0.7, &q, &v, &lim);
+        let mut tf = [7.0; NU];
+        assert_eq!(c.step_fixed::<NQ, NV, NU>(0, 0.7, &q, &v, &mut tf), r);
+        assert_eq!(bits(&tf), bits(&tau));
+        // Mismatched array sizes are a run-time error, not a panic.
+        let mut t3 = [7.0; 3];
+        assert!(c.step_fixed::<NQ, NV, 3>(0, 0.7, &q, &v, &mut t3).is_err());
+        assert_eq!(t3, [0.0; 3]);
+    }
+
+    #[test]
+    fn law_without_state_is_tau0() {
+        let table = [GainEntry {
+            set: 3,
+            schedule: 0.0f32,
+            q0: &[],
+            tau0: &[1.5, -2.0],
+            k: &[],
+        }];
+        let mut tau = [0.0f32; 2];
+        let r = step(
+            &table,
+            &[],
+            3,
+            0.0,
+            &[],
+            &[],
+            &[0.0, 0.0],
+            &mut [],
+            &mut tau,
+        );
+        assert_eq!((r, tau), (Ok(Status::Ok), [1.5, -2.0]));
+    }
+}
