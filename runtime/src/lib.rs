@@ -5,6 +5,10 @@
 //! and the symbolic tracer. Everything the engine does to a number goes
 //! through this trait, so the tracer sees every operation in the order the
 //! engine performs it.
+//!
+//! [`control`] is the control tick τ = τ₀ − K·x (chart, gain-table lookup,
+//! interpolation, saturation, safe torque off) that the engine side and the
+//! emitted crates both call, on [`Real`] (`f32`/`f64`) only.
 #![no_std]
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]

@@ -74,7 +74,7 @@ pub fn law<T: Real>(
     Ok(())
 }
 
-/// Clamps each τ[r] to [−L[r], L[r]] where L[r] > 0 and finite (L ≤ 0 or
+/// Clamps each `τ[r]` to `[−L[r], L[r]]` where `L[r] > 0` and finite (L ≤ 0 or
 /// non-finite: unlimited). Returns true if any component was clamped.
 /// Pairs beyond the shorter slice are left alone.
 pub fn saturate<T: Real>(tau: &mut [T], effort_limit: &[T]) -> bool {
