@@ -47,8 +47,8 @@ pub struct Bracket<T> {
     pub clamped: T,
 }
 
-/// Checks slice lengths against `layout`/`nu`, finiteness, unit nominal
-/// rotations and per-set ordering.
+/// Checks an entry's slice lengths: q0 NQ, tau0 NU, k NU·width
+/// (width = 2·NV).
 pub(crate) fn check_entry_lengths<T>(
     index: usize,
     e: &GainEntry<'_, T>,
