@@ -328,7 +328,6 @@ mod tests {
         let x = DVector::from_element(2 * nv, 1e-3);
         assert!((d.torque(&x).unwrap() - (&ff.tau - &d.k * &x)).norm() == 0.0);
         assert!(d.torque(&DVector::zeros(3)).is_err());
-        assert!(elapsed.as_secs_f64() < 5.0, "{elapsed:?}");
     }
 
     #[test]

@@ -8,7 +8,6 @@
 use super::schedule::GainSchedule;
 use crate::model::{JointKind, Model};
 use tauforge_runtime::control::{Controller, Coord, GainEntry, Real, Status, TickError};
-use tauforge_runtime::Scalar;
 
 /// The configuration layout of `model` for the runtime, one block per
 /// joint with coordinates, in q order.

@@ -74,6 +74,9 @@ pub fn cargo_toml(spec: &CrateSpec) -> Result<String, CrateError> {
     meta.insert("lenient".into(), spec.lenient.into());
     meta.insert("scalar".into(), spec.scalar.as_str().into());
     meta.insert("frames".into(), toml::Value::Array(spec.frames.iter().map(|f| f.as_str().into()).collect()));
+    if let Some(config) = spec.config {
+        meta.insert("config".into(), config.into());
+    }
     let dev = doc
         .get_mut("dev-dependencies")
         .and_then(|d| d.as_table_mut())
@@ -81,8 +84,7 @@ pub fn cargo_toml(spec: &CrateSpec) -> Result<String, CrateError> {
         .and_then(|t| t.as_table_mut())
         .ok_or_else(|| bad("[dev-dependencies] tauforge"))?;
     dev.insert("path".into(), spec.engine_path.into());
-    if let Some(config) = spec.config {
-        meta.insert("config".into(), config.into());
+    if spec.config.is_some() {
         let deps = doc
             .get_mut("dependencies")
             .and_then(|d| d.as_table_mut())
