@@ -5,11 +5,20 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 
+echo "== oracle venv (Pinocchio, SciPy, example-robot-data) =="
+# Configs name pip-installed robots as ${EXAMPLE_ROBOT_DATA}/... (never copied here).
+EXAMPLE_ROBOT_DATA="$(bash tests/oracle/run.sh --robots-dir)"
+export EXAMPLE_ROBOT_DATA
+echo "EXAMPLE_ROBOT_DATA=$EXAMPLE_ROBOT_DATA"
+
 echo "== cargo test (release) =="
 cargo test --workspace --release
 
 echo "== emitted crates: equivalence tests =="
 bash tests/emitted.sh
+
+echo "== controllers: SciPy CARE and Pinocchio Φ0/B checks of controller.json =="
+bash tests/oracle/run.sh --controller target/emitted/*/controller.json
 
 echo "== boards: Cortex-M4F (f32) and Cortex-M7 (f64) under QEMU =="
 bash targets/ci.sh

@@ -453,7 +453,7 @@ impl Config {
         write_file_if_changed(&dir.join("tests/equivalence.rs"), &equivalence_rs(&spec)?)?;
         if let Some(c) = &g.controller {
             write_file_if_changed(&dir.join("tests/controller.rs"), &controller_rs(&spec)?)?;
-            let json = controller_json(&g.model, &c.resolved, &c.schedule, &self.urdf.display().to_string());
+            let json = controller_json(&g.model, &c.resolved, &c.schedule, &urdf);
             let text = serde_json::to_string_pretty(&json)
                 .map_err(|e| GenerateError::Config { file: self.config_file(), reason: format!("controller.json: {e}") })?;
             write_file_if_changed(&dir.join("controller.json"), &(text + "\n"))?;
@@ -463,7 +463,8 @@ impl Config {
                 let kp = e.k.columns(0, g.model.nv).clone_owned();
                 write_png(&mut png, &kp, 6)
                     .map_err(|err| GenerateError::Config { file: self.config_file(), reason: format!("poses \"{}\": {err}", e.pose) })?;
-                write_bytes_if_changed(&dir.join("heatmaps").join(format!("{}.png", e.pose)), &png)?;
+                let file: String = e.pose.chars().map(|c| if c.is_ascii_alphanumeric() || "._-".contains(c) { c } else { '_' }).collect();
+                write_bytes_if_changed(&dir.join("heatmaps").join(format!("{file}.png")), &png)?;
             }
         }
         Ok(g)

@@ -25,6 +25,19 @@ if ! cmp -s "$REQS" "$STAMP"; then
     cp "$REQS" "$STAMP"
 fi
 
+# --robots-dir: only set up the venv and print example-robot-data's robots
+# directory (for configs that name ${EXAMPLE_ROBOT_DATA}/...).
+if [ "${1:-}" = "--robots-dir" ]; then
+    exec "$VENV/bin/python" -c 'import cmeel, pathlib; print(pathlib.Path(cmeel.__file__).parent.parent / "cmeel.prefix/share/example-robot-data/robots")'
+fi
+
+# --controller FILE.json ...: SciPy CARE and Pinocchio Φ0/B checks of a
+# controller.json (tests/oracle/controller.py); needs no tauforge binary.
+if [ "${1:-}" = "--controller" ]; then
+    shift
+    exec "$VENV/bin/python" "$HERE/controller.py" "$@"
+fi
+
 # --self-check needs no tauforge binary.
 case " $* " in
     *" --self-check "*) exec "$VENV/bin/python" "$HERE/oracle.py" "$@" ;;

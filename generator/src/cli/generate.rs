@@ -89,5 +89,36 @@ pub fn run(input: &Path, out: &Path, over: &Overrides) -> Result<(), Box<dyn std
             c.trig
         );
     }
+    if let Some(c) = &g.controller {
+        let s = &c.schedule;
+        for w in &s.warnings {
+            eprintln!("warning: {w}");
+        }
+        eprintln!(
+            "controller: {} entries over {} contact set(s), designed in {:.2} s (wall, {} threads); controller.json and heatmaps/ written",
+            s.entries.len(),
+            s.sets.len(),
+            s.seconds,
+            rayon::current_num_threads()
+        );
+        for e in &s.entries {
+            let d = &e.design;
+            eprintln!(
+                "  {:<16} [{}] s={:<6} rank {:>3}, CARE residual {:.1e}, max Re λ {:.3}, fastest pole {:.1} rad/s, ρ(dt) {:.6}, cond(A) {:.1e} → {:.1e}, |τ0| {:.1} N·m, {:.2} s",
+                e.pose,
+                s.sets[e.set],
+                e.schedule,
+                d.realization.rank,
+                d.reduced.residual_rel,
+                d.reduced.closed_loop_max_real,
+                d.reduced.fastest_pole,
+                d.sampled_spectral_radius.unwrap_or(f64::NAN),
+                d.cond_a_unprojected.0,
+                d.cond_a_projected.0,
+                e.tau0.iter().fold(0.0f64, |m, x| m.max(x.abs())),
+                e.seconds
+            );
+        }
+    }
     Ok(())
 }
