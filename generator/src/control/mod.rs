@@ -21,6 +21,7 @@
 //! | [`svd`] | one-sided Jacobi SVD (rank decisions, condition numbers) |
 //! | [`lqr`] | continuous and sampled LQR design with diagnostics |
 //! | [`linearize`] | nominal pose, feed-forward `τ₀`, eq. (8)–(12) by central differences, projection eq. (13)–(14) |
+//! | [`nominal`] | nominal pose with every contact flat: anchor placement + damped Gauss–Newton IK of the other legs |
 //! | [`design`] | the whole-body pipeline: linearize, project, realize, LQR |
 //!
 //! No function panics on bad input; all return [`ControlError`].
@@ -42,6 +43,7 @@ pub mod error;
 pub mod linearize;
 pub mod lqr;
 pub mod lyapunov;
+pub mod nominal;
 pub mod realization;
 pub mod svd;
 
