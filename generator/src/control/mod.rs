@@ -22,6 +22,7 @@
 //! | [`lqr`] | continuous and sampled LQR design with diagnostics |
 //! | [`linearize`] | nominal pose, feed-forward `τ₀`, eq. (8)–(12) by central differences, projection eq. (13)–(14) |
 //! | [`nominal`] | nominal pose with every contact flat: anchor placement + damped Gauss–Newton IK of the other legs |
+//! | [`cop`] | centre of pressure of each flat contact from the static wrench, support-polygon check |
 //! | [`design`] | the whole-body pipeline: linearize, project, realize, LQR |
 //!
 //! No function panics on bad input; all return [`ControlError`].
@@ -36,6 +37,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod care;
+pub mod cop;
 pub mod dare;
 pub mod design;
 pub mod discretize;
