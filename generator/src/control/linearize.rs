@@ -113,7 +113,7 @@ pub struct NominalPose {
 
 /// Checks that the model has a free-flyer body 0 with `v` indices 0..6 and
 /// returns the number of actuated coordinates `NV − 6`.
-fn floating_base(model: &Model) -> Result<usize, LinearizeError> {
+pub(crate) fn floating_base(model: &Model) -> Result<usize, LinearizeError> {
     match (model.base, model.bodies.first()) {
         (BaseKind::Floating, Some(b))
             if b.kind == JointKind::FreeFlyer && b.idx_q == 0 && b.idx_v == 0 && model.nv >= 6 =>
@@ -141,7 +141,7 @@ fn check_len(what: &'static str, x: &[f64], expected: usize) -> Result<(), Linea
 }
 
 /// Validates a configuration: length NQ, finite, unit base quaternion.
-fn check_q(model: &Model, q: &[f64]) -> Result<(), LinearizeError> {
+pub(crate) fn check_q(model: &Model, q: &[f64]) -> Result<(), LinearizeError> {
     check_len("q", q, model.nq)?;
     let n = (q[3] * q[3] + q[4] * q[4] + q[5] * q[5] + q[6] * q[6]).sqrt();
     if !((n - 1.0).abs() < 1e-9) {

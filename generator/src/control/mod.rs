@@ -23,6 +23,7 @@
 //! | [`linearize`] | nominal pose, feed-forward `τ₀`, eq. (8)–(12) by central differences, projection eq. (13)–(14) |
 //! | [`nominal`] | nominal pose with every contact flat: anchor placement + damped Gauss–Newton IK of the other legs |
 //! | [`cop`] | centre of pressure of each flat contact from the static wrench, support-polygon check |
+//! | [`costs`] | task-space cost `TᵀQ̂T` (eqs. (17)–(18)) and the LQR-momentum cost (eqs. (19)–(27)) |
 //! | [`design`] | the whole-body pipeline: linearize, project, realize, LQR |
 //!
 //! No function panics on bad input; all return [`ControlError`].
@@ -38,6 +39,7 @@
 
 pub mod care;
 pub mod cop;
+pub mod costs;
 pub mod dare;
 pub mod design;
 pub mod discretize;
