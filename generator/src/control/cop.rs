@@ -259,7 +259,7 @@ pub fn centers_of_pressure(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::control::linearize::static_feedforward;
     use crate::control::linearize::tests::{double_support, humanoid};

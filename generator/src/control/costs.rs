@@ -59,25 +59,30 @@ pub struct MomentumWeights {
 
 impl Default for MomentumWeights {
     /// `Q_com = diag(1e4, 1e4, 1e3)`, `Q_G = diag(1, 1, 1, 10, 10, 10)`,
-    /// `Q_R = diag(1·I, 1e-2·I)` on positions and velocities (base and
+    /// `Q_R = diag(10·I, 1e-2·I)` on positions and velocities (base and
     /// joints alike), for `R = I`.
     ///
     /// Rationale (tuned on humanoid38 and talos_reduced in double support,
     /// see the `design` tests): the horizontal CoM carries the heaviest
     /// weight, as in the paper's experiments (§III): 1 cm of CoM error
-    /// costs like 1 N·m of torque. `Q_R` is two orders below the joint-space
-    /// default (`q_pos = 100`) so that it does not dominate (§II-D) but
-    /// keeps `Q` positive definite. The velocity weight bounds the fastest
-    /// closed-loop pole, `|λ|_max ≈ σ_max(Φ₀)·√(q_vel,eff/r)` (see
+    /// costs like 1 N·m of torque. `Q_R` on positions is an order below the
+    /// joint-space default (`q_pos = 100`) so that it does not dominate
+    /// (§II-D) but keeps `Q` positive definite and sets the slowest
+    /// closed-loop rate — the posture modes that move neither the CoM nor
+    /// the momentum are held by `Q_R` alone (humanoid38: slowest decay
+    /// ≈ 0.82 s⁻¹ with 10, 0.29 s⁻¹ with 1). The velocity weight bounds the
+    /// fastest closed-loop pole, `|λ|_max ≈ σ_max(Φ₀)·√(q_vel,eff/r)` (see
     /// [`super::design::DesignOptions::default`]): the fast modes are the
     /// light distal links, whose momentum is small, so `Q_G` adds little
-    /// there and the regularization `1e-2` keeps the 1 kHz loop stable.
+    /// there and the regularization `1e-2` keeps the 1 kHz loop stable
+    /// (humanoid38: `|λ|_max ≈ 237 rad/s`, `|λ|·dt ≈ 0.24`). Larger `Q_G`
+    /// slows the posture modes (`Q_G ×10`: slowest decay 0.45 s⁻¹).
     fn default() -> Self {
         MomentumWeights {
             q_com: [1e4, 1e4, 1e3],
             q_g: [1.0, 1.0, 1.0, 10.0, 10.0, 10.0],
-            reg_base_pos: 1.0,
-            reg_joint_pos: 1.0,
+            reg_base_pos: 10.0,
+            reg_joint_pos: 10.0,
             reg_base_vel: 1e-2,
             reg_joint_vel: 1e-2,
         }

@@ -5,14 +5,22 @@
 //! `x = [Δθ; Δθ̇]`, `Δθ = q ⊖ q₀` (see [`super::linearize`] for the
 //! conventions).
 //!
-//! This slice uses the joint-space cost `Q = diag(q_pos·I, q_vel·I)`,
-//! `R = r·I`; the momentum cost of eqs. (19)–(27) is not in yet.
+//! The state cost is either the joint-space `Q = diag(q_pos·I, q_vel·I)`
+//! or the LQR-momentum cost of eqs. (19)–(27) ([`super::costs`]), with
+//! `R = r·I`. The gain is either the continuous CARE gain checked on the
+//! ZOH-sampled loop, or designed directly in discrete time (DARE on the
+//! ZOH-sampled minimal realization, [`super::lqr::lqr_sampled`]).
 
+use super::cop::{centers_of_pressure, CenterOfPressure, CopError, SoleGeometry};
+use super::costs::{momentum_cost, MomentumWeights};
+use super::discretize::eigenvalues;
 use super::linearize::{
     kinetic_energy_projection, linearize, static_feedforward, FeedForward, Linearization,
     LinearizeError, Projection, DEFAULT_EPSILON,
 };
-use super::lqr::{condition_numbers, lqr_continuous, lqr_sampled, LqrDesign, SampledDesign};
+use super::lqr::{
+    condition_numbers, lqr_continuous, lqr_sampled, LqrDesign, SampledDesign, SampledLqr,
+};
 use super::realization::{controllable_subspace, RankTolerance, Realization};
 use super::svd::singular_values;
 use crate::engine::contact::Contact;
@@ -20,26 +28,65 @@ use crate::engine::data::Data;
 use crate::model::Model;
 use nalgebra::{DMatrix, DVector};
 
-/// Options of [`design_lqr`].
+/// The state cost `Q` of the LQR (eq. (15)).
 #[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StateCost {
+    /// Joint-space cost `Q = diag(q_pos·I, q_vel·I)` on `x = [Δθ; Δθ̇]`
+    /// (base coordinates included).
+    Joint {
+        /// Weight on every `Δθ` coordinate (`Q₁₁ = q_pos·I`), `> 0`.
+        q_pos: f64,
+        /// Weight on every `Δθ̇` coordinate (`Q₂₂ = q_vel·I`), `> 0`.
+        q_vel: f64,
+    },
+    /// The LQR-momentum cost `Q = blkdiag(A_G1ᵀQ_comA_G1/m², A_GᵀQ_GA_G) + Q_R`
+    /// (eqs. (19)–(27), [`momentum_cost`]).
+    Momentum(MomentumWeights),
+}
+
+impl StateCost {
+    /// The joint-space default, `q_pos = 100`, `q_vel = 0.01` (see
+    /// [`DesignOptions::default`]).
+    pub const JOINT_DEFAULT: StateCost = StateCost::Joint {
+        q_pos: 100.0,
+        q_vel: 0.01,
+    };
+
+    /// The LQR-momentum cost with [`MomentumWeights::default`].
+    pub fn momentum_default() -> StateCost {
+        StateCost::Momentum(MomentumWeights::default())
+    }
+}
+
+/// Options of [`design_lqr`].
+#[derive(Clone, Debug, PartialEq)]
 pub struct DesignOptions {
-    /// Weight on every `Δθ` coordinate (`Q₁₁ = q_pos·I`).
-    pub q_pos: f64,
-    /// Weight on every `Δθ̇` coordinate (`Q₂₂ = q_vel·I`).
-    pub q_vel: f64,
-    /// Weight on every torque (`R = r·I`).
+    /// The state cost `Q`.
+    pub cost: StateCost,
+    /// Weight on every torque (`R = r·I`), `> 0`.
     pub r: f64,
     /// Finite-difference step of [`linearize`].
     pub epsilon: f64,
-    /// If set, the continuous gain is checked on the ZOH-sampled loop at
-    /// this period (`ρ(A_d − B_dK) < 1`, else an error).
+    /// The controller period. With [`SampledDesign::ContinuousChecked`] the
+    /// continuous gain is checked on the ZOH-sampled loop at this period
+    /// (`ρ(A_d − B_dK) < 1`, else an error); with [`SampledDesign::Dare`] it
+    /// is the sampling period of the discrete design (required).
     pub dt: Option<f64>,
+    /// Continuous CARE gain (checked at `dt`, the default) or discrete
+    /// DARE gain on the ZOH-sampled minimal realization at `dt`
+    /// (`Q_d = Q·dt`, `R_d = R·dt`).
+    pub method: SampledDesign,
     /// Rank decisions of the staircase.
     pub rank_tol: RankTolerance,
+    /// Support polygons of the [`Contact::Flat6D`] contacts, in contact
+    /// order, for the centre-of-pressure report
+    /// ([`WholeBodyLqr::cop`]); empty to skip it.
+    pub soles: Vec<SoleGeometry>,
 }
 
 impl Default for DesignOptions {
-    /// `q_pos = 100`, `q_vel = 0.01`, `r = 1`, `ε = 1e-4`, `dt = 1 ms`.
+    /// Joint cost `q_pos = 100`, `q_vel = 0.01`, `r = 1`, `ε = 1e-4`,
+    /// `dt = 1 ms`, continuous gain checked at `dt`.
     ///
     /// The fastest closed-loop pole is set by the velocity weight:
     /// `|λ|_max ≈ σ_max(Φ₀)·√(q_vel/r)` (the lightest link; σ_max(Φ₀) ≈ 2.4e3
@@ -51,12 +98,13 @@ impl Default for DesignOptions {
     /// scaling `Q` and `R` together).
     fn default() -> Self {
         DesignOptions {
-            q_pos: 100.0,
-            q_vel: 0.01,
+            cost: StateCost::JOINT_DEFAULT,
             r: 1.0,
             epsilon: DEFAULT_EPSILON,
             dt: Some(1e-3),
+            method: SampledDesign::ContinuousChecked,
             rank_tol: RankTolerance::Default,
+            soles: Vec::new(),
         }
     }
 }
@@ -68,6 +116,11 @@ pub struct WholeBodyLqr {
     pub q0: Vec<f64>,
     /// The feed-forward `τ₀` and its equilibrium checks.
     pub feedforward: FeedForward,
+    /// Centre of pressure of each flat contact under `τ₀`'s contact wrench
+    /// (empty unless [`DesignOptions::soles`] was given).
+    pub cop: Vec<CenterOfPressure>,
+    /// The full state cost `Q` (2NV × 2NV) used.
+    pub q_cost: DMatrix<f64>,
     /// The full-state gain `K` ((NV − 6) × 2NV) on `x = [Δθ; Δθ̇]`:
     /// `K = K_r Vᵀ`, zero on the uncontrollable (constraint-violating)
     /// directions.
@@ -78,10 +131,26 @@ pub struct WholeBodyLqr {
     pub projection: Projection,
     /// The minimal realization of the projected pair.
     pub realization: Realization,
-    /// The continuous LQR on the realization (`k` is `K_r`).
-    pub reduced: LqrDesign,
+    /// The gain method used.
+    pub method: SampledDesign,
+    /// The gain on the realization, `K_r` (`k = K_r Vᵀ`).
+    pub k_reduced: DMatrix<f64>,
+    /// The continuous LQR on the realization (`k` is `K_r`); `None` for a
+    /// discrete ([`SampledDesign::Dare`]) design.
+    pub reduced: Option<LqrDesign>,
+    /// The sampled design or check at `dt`, if `dt` was given.
+    pub sampled: Option<SampledLqr>,
     /// `ρ(A_d − B_dK_r)` of the sampled realization, if `dt` was given.
     pub sampled_spectral_radius: Option<f64>,
+    /// Relative residual of the Riccati equation solved (CARE or DARE).
+    pub riccati_residual: f64,
+    /// `max Re λ(A_r − B_rK_r)` of the continuous closed loop (for a DARE
+    /// gain too).
+    pub closed_loop_max_real: f64,
+    /// `max |λ(A_r − B_rK_r)|` (rad/s).
+    pub fastest_pole: f64,
+    /// `min |Re λ(A_r − B_rK_r)|`: the slowest decay rate (s⁻¹).
+    pub slowest_decay: f64,
     /// `(cond, cond_nonzero)` of the unprojected `A` (eq. (12)).
     pub cond_a_unprojected: (f64, f64),
     /// `(cond, cond_nonzero)` of the projected `A` (eq. (14)).
@@ -171,15 +240,34 @@ pub fn design_lqr(
     contacts: &[Contact],
     opts: &DesignOptions,
 ) -> Result<WholeBodyLqr, LinearizeError> {
-    for (what, w) in [("q_pos", opts.q_pos), ("q_vel", opts.q_vel), ("r", opts.r)] {
+    let mut positive = vec![("r", opts.r)];
+    match &opts.cost {
+        StateCost::Joint { q_pos, q_vel } => {
+            positive.push(("q_pos", *q_pos));
+            positive.push(("q_vel", *q_vel));
+        }
+        StateCost::Momentum(w) => w.validate()?,
+    }
+    for (what, w) in positive {
         if !(w > 0.0 && w.is_finite()) {
             return Err(LinearizeError::InvalidArgument(format!(
                 "{what} = {w} must be positive and finite"
             )));
         }
     }
+    if opts.method == SampledDesign::Dare && opts.dt.is_none() {
+        return Err(LinearizeError::InvalidArgument(
+            "a discrete (DARE) design needs a sampling period dt".into(),
+        ));
+    }
     let mut data = Data::<f64>::new(model);
     let feedforward = static_feedforward(model, &mut data, q0, contacts)?;
+    let cop = if opts.soles.is_empty() {
+        Vec::new()
+    } else {
+        centers_of_pressure(contacts, feedforward.force.as_slice(), &opts.soles)
+            .map_err(|e: CopError| LinearizeError::InvalidArgument(e.to_string()))?
+    };
     let nv = model.nv;
     let v0 = vec![0.0; nv];
     let tau0: Vec<f64> = feedforward.tau.iter().copied().collect();
@@ -192,14 +280,19 @@ pub fn design_lqr(
         ));
     }
     let nu = lin.b.ncols();
-    let mut qd = DVector::from_element(2 * nv, opts.q_vel);
-    qd.rows_mut(0, nv).fill(opts.q_pos);
-    let q = DMatrix::from_diagonal(&qd);
+    let q = match &opts.cost {
+        StateCost::Joint { q_pos, q_vel } => {
+            let mut qd = DVector::from_element(2 * nv, *q_vel);
+            qd.rows_mut(0, nv).fill(*q_pos);
+            DMatrix::from_diagonal(&qd)
+        }
+        StateCost::Momentum(w) => momentum_cost(model, q0, w)?.q,
+    };
     let r = DMatrix::identity(nu, nu) * opts.r;
     let v = &realization.basis;
     let q_r = v.transpose() * &q * v;
     let q_r = (&q_r + q_r.transpose()) * 0.5;
-    let (reduced, rho) = match opts.dt {
+    let (reduced, sampled) = match opts.dt {
         Some(dt) => {
             let s = lqr_sampled(
                 &realization.a_r,
@@ -207,22 +300,44 @@ pub fn design_lqr(
                 &q_r,
                 &r,
                 dt,
-                SampledDesign::ContinuousChecked,
+                opts.method,
             )?;
-            let c = s.continuous.ok_or_else(|| {
-                LinearizeError::InvalidArgument("sampled design lost its continuous part".into())
-            })?;
-            (c, Some(s.spectral_radius))
+            (s.continuous.clone(), Some(s))
         }
         None => (
-            lqr_continuous(&realization.a_r, &realization.b_r, &q_r, &r)?,
+            Some(lqr_continuous(
+                &realization.a_r,
+                &realization.b_r,
+                &q_r,
+                &r,
+            )?),
             None,
         ),
     };
-    let k = &reduced.k * v.transpose();
+    let (k_reduced, riccati_residual) = match (&reduced, &sampled) {
+        (Some(c), _) => (c.k.clone(), c.residual_rel),
+        (None, Some(s)) => (s.k.clone(), s.residual_rel),
+        (None, None) => {
+            return Err(LinearizeError::InvalidArgument(
+                "design produced no gain".into(),
+            ))
+        }
+    };
+    let cl = eigenvalues(
+        "A_r − B_rK_r",
+        &(&realization.a_r - &realization.b_r * &k_reduced),
+    )?;
+    let closed_loop_max_real = cl.iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max);
+    let fastest_pole = cl.iter().map(|l| l.norm()).fold(0.0, f64::max);
+    let slowest_decay = cl.iter().map(|l| l.re.abs()).fold(f64::INFINITY, f64::min);
+    let k = &k_reduced * v.transpose();
     let cond_a_unprojected = condition_numbers(&lin.a)?;
     let cond_a_projected = condition_numbers(&proj.a)?;
-    let cond_a_reduced = reduced.cond_a;
+    let cond_a_reduced = match (&reduced, &sampled) {
+        (Some(c), _) => c.cond_a,
+        (None, Some(s)) => s.cond_a,
+        (None, None) => condition_numbers(&realization.a_r)?.0,
+    };
     let census_unprojected = singular_census(&lin.a)?;
     let census_projected = singular_census(&proj.a)?;
     let g = &lin.gamma;
@@ -230,12 +345,21 @@ pub fn design_lqr(
     Ok(WholeBodyLqr {
         q0: q0.to_vec(),
         feedforward,
+        cop,
+        q_cost: q,
         k,
         linearization: lin,
         projection: proj,
         realization,
+        method: opts.method,
+        k_reduced,
+        sampled_spectral_radius: sampled.as_ref().map(|s| s.spectral_radius),
         reduced,
-        sampled_spectral_radius: rho,
+        sampled,
+        riccati_residual,
+        closed_loop_max_real,
+        fastest_pole,
+        slowest_decay,
         cond_a_unprojected,
         cond_a_projected,
         cond_a_reduced,
@@ -291,9 +415,9 @@ mod tests {
         assert!(d.constraint_leak < 1e-6);
         println!(
             "CARE residual {:.3e}, max Re λ {:.3e}, fastest pole {:.3e} rad/s, ρ(1 kHz) {:.6}, neglected {:.3e}",
-            d.reduced.residual_rel,
-            d.reduced.closed_loop_max_real,
-            d.reduced.fastest_pole,
+            d.riccati_residual,
+            d.closed_loop_max_real,
+            d.fastest_pole,
             d.sampled_spectral_radius.unwrap(),
             d.realization.neglected
         );
@@ -301,8 +425,8 @@ mod tests {
         assert!(ff.acceleration < 1e-9);
         assert!(lam < 1e-9, "{lam}");
         assert_eq!(d.realization.rank, 2 * (nv - 12));
-        assert!(d.reduced.residual_rel <= 1e-9, "{}", d.reduced.residual_rel);
-        assert!(d.reduced.closed_loop_max_real < 0.0);
+        assert!(d.riccati_residual <= 1e-9, "{}", d.riccati_residual);
+        assert!(d.closed_loop_max_real < 0.0);
         assert!(d.sampled_spectral_radius.unwrap() < 1.0);
         assert_eq!(d.k.shape(), (nv - 6, 2 * nv));
         // K vanishes on the constraint-violating directions (J_c rows).
@@ -321,7 +445,9 @@ mod tests {
         let x = DVector::from_element(2 * nv, 1e-3);
         assert!((d.torque(&x).unwrap() - (&ff.tau - &d.k * &x)).norm() == 0.0);
         assert!(d.torque(&DVector::zeros(3)).is_err());
-        assert!(elapsed.as_secs_f64() < 5.0, "{elapsed:?}");
+        // Wall clock of a debug build (~4.3 s alone on one core); the other
+        // design tests run in parallel on the same cores, hence the margin.
+        assert!(elapsed.as_secs_f64() < 20.0, "{elapsed:?}");
     }
 
     #[test]
@@ -366,12 +492,12 @@ mod tests {
         println!(
             "single support: rank {}, CARE {:.2e}, fastest {:.3e}, ρ {:.6}",
             d.realization.rank,
-            d.reduced.residual_rel,
-            d.reduced.fastest_pole,
+            d.riccati_residual,
+            d.fastest_pole,
             d.sampled_spectral_radius.unwrap()
         );
         assert_eq!(d.realization.rank, 2 * (nv - 6));
-        assert!(d.reduced.residual_rel <= 1e-9 && d.reduced.closed_loop_max_real < 0.0);
+        assert!(d.riccati_residual <= 1e-9 && d.closed_loop_max_real < 0.0);
         // A bent pose (both soles held where the joints put them).
         let (_, l, r) = crate::control::linearize::tests::humanoid();
         let joints: Vec<f64> = (0..model.nq - 7)
@@ -385,15 +511,124 @@ mod tests {
             "bent double support: |τ0| {:.3e}, rank {}, CARE {:.2e}, fastest {:.3e}, ρ {:.6}, |Λ| {:.2e}",
             d.feedforward.tau.norm(),
             d.realization.rank,
-            d.reduced.residual_rel,
-            d.reduced.fastest_pole,
+            d.riccati_residual,
+            d.fastest_pole,
             d.sampled_spectral_radius.unwrap(),
             d.linearization.lambda.amax()
         );
         assert_eq!(d.realization.rank, 2 * (nv - 12));
         assert!(d.feedforward.residual < 1e-12 && d.feedforward.acceleration < 1e-9);
         assert!(d.linearization.lambda.amax() < 1e-9);
-        assert!(d.reduced.residual_rel <= 1e-9 && d.reduced.closed_loop_max_real < 0.0);
+        assert!(d.riccati_residual <= 1e-9 && d.closed_loop_max_real < 0.0);
+    }
+
+    fn report(what: &str, d: &WholeBodyLqr, elapsed: std::time::Duration) {
+        println!(
+            "{what}: {elapsed:?}; rank {}; Riccati residual {:.3e}; max Re λ {:.4e}; slowest decay {:.4e} s⁻¹; fastest pole {:.4e} rad/s; ρ(dt) {:.6}",
+            d.realization.rank,
+            d.riccati_residual,
+            d.closed_loop_max_real,
+            d.slowest_decay,
+            d.fastest_pole,
+            d.sampled_spectral_radius.unwrap_or(f64::NAN)
+        );
+        for c in &d.cop {
+            println!(
+                "  CoP frame #{}: fz {:.3} N, ({:+.5e}, {:+.5e}) m, margin {:.4e} m, inside {}",
+                c.frame, c.fz, c.cop[0], c.cop[1], c.margin, c.inside
+            );
+        }
+    }
+
+    fn check(d: &WholeBodyLqr, nv: usize, contact_rows: usize) {
+        assert!(d.feedforward.residual < 1e-12 && d.feedforward.acceleration < 1e-9);
+        assert_eq!(d.realization.rank, 2 * (nv - contact_rows));
+        assert!(d.riccati_residual <= 1e-9, "{}", d.riccati_residual);
+        assert!(d.closed_loop_max_real < 0.0, "{}", d.closed_loop_max_real);
+        assert!(d.sampled_spectral_radius.unwrap() < 1.0);
+        assert_eq!(d.k.shape(), (nv - 6, 2 * nv));
+    }
+
+    #[test]
+    fn design_momentum_humanoid38_double_support() {
+        let (model, q0, contacts) = double_support();
+        let nv = model.nv;
+        let soles = crate::control::cop::tests::humanoid_soles(&model);
+        let opts = DesignOptions {
+            cost: StateCost::momentum_default(),
+            soles,
+            ..Default::default()
+        };
+        let t = Instant::now();
+        let d = design_lqr(&model, &q0, &contacts, &opts).unwrap();
+        report(
+            "humanoid38 LQR-momentum (CARE, 1 kHz check)",
+            &d,
+            t.elapsed(),
+        );
+        check(&d, nv, 12);
+        assert!(d.reduced.is_some() && d.method == SampledDesign::ContinuousChecked);
+        assert_eq!(d.cop.len(), 2);
+        assert!(d.cop.iter().all(|c| c.inside && c.unilateral));
+        // The momentum cost differs from the joint cost, and so does K.
+        let dj = design_lqr(&model, &q0, &contacts, &DesignOptions::default()).unwrap();
+        assert!(rel(&d.k, &dj.k) > 1e-2);
+        // Discrete-time design: DARE at 1 ms on the ZOH-sampled realization.
+        let opts = DesignOptions {
+            method: SampledDesign::Dare,
+            ..opts
+        };
+        let t = Instant::now();
+        let dd = design_lqr(&model, &q0, &contacts, &opts).unwrap();
+        report("humanoid38 LQR-momentum (DARE at 1 ms)", &dd, t.elapsed());
+        check(&dd, nv, 12);
+        assert!(dd.reduced.is_none() && dd.sampled.is_some());
+        // The sampled design tends to the continuous one as dt → 0.
+        println!("‖K_dare − K_care‖/‖K_care‖ = {:.3e}", rel(&dd.k, &d.k));
+        assert!(rel(&dd.k, &d.k) < 0.1);
+        // The DARE needs dt.
+        let no_dt = DesignOptions { dt: None, ..opts };
+        assert!(design_lqr(&model, &q0, &contacts, &no_dt).is_err());
+    }
+
+    #[test]
+    fn design_talos_reduced_half_sitting() {
+        use crate::control::nominal::{
+            nominal_pose_flat, tests::talos_half_sitting, NominalOptions,
+        };
+        let Some((model, joints, l, r)) = talos_half_sitting() else {
+            return;
+        };
+        let nv = model.nv;
+        let contacts = vec![Contact::Flat6D { frame: l }, Contact::Flat6D { frame: r }];
+        let pose =
+            nominal_pose_flat(&model, &joints, &contacts, &NominalOptions::default()).unwrap();
+        // Talos's sole: 0.2 m × 0.13 m about the sole frame (the common
+        // TSID/Crocoddyl values lxp = lxn = 0.1, lyp = lyn = 0.065).
+        let sole = crate::control::cop::SoleGeometry::rectangle(0.2, 0.13);
+        for (what, cost) in [
+            ("joint", StateCost::JOINT_DEFAULT),
+            ("momentum", StateCost::momentum_default()),
+        ] {
+            let opts = DesignOptions {
+                cost,
+                soles: vec![sole.clone(), sole.clone()],
+                ..Default::default()
+            };
+            let t = Instant::now();
+            let d = design_lqr(&model, &pose.q, &contacts, &opts).unwrap();
+            let elapsed = t.elapsed();
+            report(
+                &format!("talos_reduced half-sitting, {what} cost"),
+                &d,
+                elapsed,
+            );
+            check(&d, nv, 12);
+            assert!(d.cop.iter().all(|c| c.inside && c.unilateral));
+            // Target ≤ 1 s per pose in release; debug builds are ~10–30×
+            // slower, so only a loose bound here.
+            assert!(elapsed.as_secs_f64() < 60.0, "{elapsed:?}");
+        }
     }
 
     #[test]
@@ -411,5 +646,26 @@ mod tests {
         assert!(design_lqr(&model, &q0, &contacts, &bad).is_err());
         assert!(design_lqr(&model, &q0[1..], &contacts, &DesignOptions::default()).is_err());
         assert!(design_lqr(&model, &q0, &[], &DesignOptions::default()).is_err());
+        let bad = DesignOptions {
+            cost: StateCost::Joint {
+                q_pos: 1.0,
+                q_vel: -1.0,
+            },
+            ..Default::default()
+        };
+        assert!(design_lqr(&model, &q0, &contacts, &bad).is_err());
+        let bad = DesignOptions {
+            cost: StateCost::Momentum(MomentumWeights {
+                q_com: [f64::INFINITY, 0.0, 0.0],
+                ..Default::default()
+            }),
+            ..Default::default()
+        };
+        assert!(design_lqr(&model, &q0, &contacts, &bad).is_err());
+        let bad = DesignOptions {
+            soles: vec![SoleGeometry::rectangle(0.1, 0.1)],
+            ..Default::default()
+        };
+        assert!(design_lqr(&model, &q0, &contacts, &bad).is_err());
     }
 }

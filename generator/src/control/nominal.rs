@@ -496,13 +496,13 @@ pub(crate) mod tests {
         let arm_l = [0.25847, 0.173046, -0.0002, -0.525366, 0.0, 0.0, 0.1];
         let arm_r = [-0.25847, -0.173046, 0.0002, -0.525366, 0.0, 0.0, 0.1];
         let mut named: Vec<(String, f64)> = Vec::new();
-        for i in 0..6 {
-            named.push((format!("leg_left_{}_joint", i + 1), leg[i]));
-            named.push((format!("leg_right_{}_joint", i + 1), leg[i]));
+        for (i, v) in leg.iter().enumerate() {
+            named.push((format!("leg_left_{}_joint", i + 1), *v));
+            named.push((format!("leg_right_{}_joint", i + 1), *v));
         }
-        for i in 0..7 {
-            named.push((format!("arm_left_{}_joint", i + 1), arm_l[i]));
-            named.push((format!("arm_right_{}_joint", i + 1), arm_r[i]));
+        for (i, (vl, vr)) in arm_l.iter().zip(&arm_r).enumerate() {
+            named.push((format!("arm_left_{}_joint", i + 1), *vl));
+            named.push((format!("arm_right_{}_joint", i + 1), *vr));
         }
         named.push(("torso_1_joint".into(), 0.0));
         named.push(("torso_2_joint".into(), 0.006761));
