@@ -27,6 +27,7 @@ use crate::engine::contact::Contact;
 use crate::engine::data::Data;
 use crate::model::Model;
 use nalgebra::{DMatrix, DVector};
+use std::time::{Duration, Instant};
 
 /// The state cost `Q` of the LQR (eq. (15)).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -166,6 +167,40 @@ pub struct WholeBodyLqr {
     /// numerical `Γ` that the projection removes (zero in exact arithmetic
     /// at an equilibrium, since `J_cΓ = −(∂J_c/∂θ)(ΦSᵀτ₀ + φ) = 0`).
     pub constraint_leak: f64,
+    /// Wall-clock time of each step.
+    pub timings: DesignTimings,
+}
+
+/// Wall-clock time of each step of [`design_lqr`].
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct DesignTimings {
+    /// [`static_feedforward`] (and the CoP).
+    pub feedforward: Duration,
+    /// [`linearize`] (4·NV constrained-dynamics evaluations).
+    pub linearize: Duration,
+    /// [`kinetic_energy_projection`].
+    pub projection: Duration,
+    /// The controllability staircase.
+    pub realization: Duration,
+    /// Building `Q` (and `VᵀQV`).
+    pub cost: Duration,
+    /// The CARE or DARE, and the sampled check.
+    pub riccati: Duration,
+    /// Closed-loop spectrum, condition numbers and singular-value censuses.
+    pub diagnostics: Duration,
+}
+
+impl DesignTimings {
+    /// The sum of the steps.
+    pub fn total(&self) -> Duration {
+        self.feedforward
+            + self.linearize
+            + self.projection
+            + self.realization
+            + self.cost
+            + self.riccati
+            + self.diagnostics
+    }
 }
 
 /// Where the singular values of a numerically computed `A` fall (§II-C:
@@ -196,9 +231,33 @@ pub const SIGNIFICANT_RTOL: f64 = 1e-6;
 
 /// The [`SingularCensus`] of a square matrix.
 pub fn singular_census(a: &DMatrix<f64>) -> Result<SingularCensus, LinearizeError> {
+    Ok(census_of(&singular_values(a)?, a.nrows()))
+}
+
+/// [`SingularCensus`] and `(cond, cond_nonzero)` (as
+/// [`condition_numbers`]) from one SVD of the square `a`.
+fn census_and_cond(a: &DMatrix<f64>) -> Result<(SingularCensus, (f64, f64)), LinearizeError> {
+    super::check_square("A", a)?;
     let sv = singular_values(a)?;
+    let c = census_of(&sv, a.nrows());
+    let smin = sv.last().copied().unwrap_or(0.0);
+    let cond = if smin > 0.0 {
+        c.sigma_max / smin
+    } else {
+        f64::INFINITY
+    };
+    let cond_nz = if c.cond_nonzero.is_finite() && c.sigma_max > 0.0 {
+        c.cond_nonzero
+    } else {
+        f64::INFINITY
+    };
+    Ok((c, (cond, cond_nz)))
+}
+
+/// The census of descending singular values `sv` of an `n × n` matrix.
+fn census_of(sv: &[f64], n: usize) -> SingularCensus {
     let smax = sv.first().copied().unwrap_or(0.0);
-    let floor = a.nrows() as f64 * f64::EPSILON * smax;
+    let floor = n as f64 * f64::EPSILON * smax;
     let sig = SIGNIFICANT_RTOL * smax;
     let roundoff = sv.iter().filter(|&&s| s <= floor).count();
     let significant = sv.iter().filter(|&&s| s > sig).count();
@@ -208,14 +267,14 @@ pub fn singular_census(a: &DMatrix<f64>) -> Result<SingularCensus, LinearizeErro
             .filter(|&s| s > t)
             .fold(f64::INFINITY, f64::min)
     };
-    Ok(SingularCensus {
+    SingularCensus {
         sigma_max: smax,
         roundoff,
         small: sv.len() - roundoff - significant,
         significant,
         cond_nonzero: smax / min_above(floor),
         cond_significant: smax / min_above(sig),
-    })
+    }
 }
 
 impl WholeBodyLqr {
@@ -261,6 +320,7 @@ pub fn design_lqr(
         ));
     }
     let mut data = Data::<f64>::new(model);
+    let t0 = Instant::now();
     let feedforward = static_feedforward(model, &mut data, q0, contacts)?;
     let cop = if opts.soles.is_empty() {
         Vec::new()
@@ -271,9 +331,13 @@ pub fn design_lqr(
     let nv = model.nv;
     let v0 = vec![0.0; nv];
     let tau0: Vec<f64> = feedforward.tau.iter().copied().collect();
+    let t1 = Instant::now();
     let lin = linearize(model, &mut data, q0, &v0, &tau0, contacts, opts.epsilon)?;
+    let t2 = Instant::now();
     let proj = kinetic_energy_projection(&lin)?;
+    let t3 = Instant::now();
     let realization = controllable_subspace(&proj.a, &proj.b, opts.rank_tol)?;
+    let t4 = Instant::now();
     if realization.rank == 0 {
         return Err(LinearizeError::InvalidArgument(
             "the projected pair has no controllable part".into(),
@@ -292,6 +356,7 @@ pub fn design_lqr(
     let v = &realization.basis;
     let q_r = v.transpose() * &q * v;
     let q_r = (&q_r + q_r.transpose()) * 0.5;
+    let t5 = Instant::now();
     let (reduced, sampled) = match opts.dt {
         Some(dt) => {
             let s = lqr_sampled(
@@ -323,25 +388,37 @@ pub fn design_lqr(
             ))
         }
     };
-    let cl = eigenvalues(
-        "A_r − B_rK_r",
-        &(&realization.a_r - &realization.b_r * &k_reduced),
-    )?;
+    let t6 = Instant::now();
+    let cl = match &reduced {
+        Some(c) => c.closed_loop_eigenvalues.clone(),
+        None => eigenvalues(
+            "A_r − B_rK_r",
+            &(&realization.a_r - &realization.b_r * &k_reduced),
+        )?,
+    };
     let closed_loop_max_real = cl.iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max);
     let fastest_pole = cl.iter().map(|l| l.norm()).fold(0.0, f64::max);
     let slowest_decay = cl.iter().map(|l| l.re.abs()).fold(f64::INFINITY, f64::min);
     let k = &k_reduced * v.transpose();
-    let cond_a_unprojected = condition_numbers(&lin.a)?;
-    let cond_a_projected = condition_numbers(&proj.a)?;
+    let (census_unprojected, cond_a_unprojected) = census_and_cond(&lin.a)?;
+    let (census_projected, cond_a_projected) = census_and_cond(&proj.a)?;
     let cond_a_reduced = match (&reduced, &sampled) {
         (Some(c), _) => c.cond_a,
         (None, Some(s)) => s.cond_a,
         (None, None) => condition_numbers(&realization.a_r)?.0,
     };
-    let census_unprojected = singular_census(&lin.a)?;
-    let census_projected = singular_census(&proj.a)?;
     let g = &lin.gamma;
     let constraint_leak = (g - &proj.p * g).norm() / g.norm().max(f64::MIN_POSITIVE);
+    let t7 = Instant::now();
+    let timings = DesignTimings {
+        feedforward: t1 - t0,
+        linearize: t2 - t1,
+        projection: t3 - t2,
+        realization: t4 - t3,
+        cost: t5 - t4,
+        riccati: t6 - t5,
+        diagnostics: t7 - t6,
+    };
     Ok(WholeBodyLqr {
         q0: q0.to_vec(),
         feedforward,
@@ -366,6 +443,7 @@ pub fn design_lqr(
         census_unprojected,
         census_projected,
         constraint_leak,
+        timings,
     })
 }
 
@@ -373,7 +451,6 @@ pub fn design_lqr(
 mod tests {
     use super::*;
     use crate::control::linearize::tests::double_support;
-    use std::time::Instant;
 
     fn rel(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
         (a - b).norm() / b.norm()
@@ -532,6 +609,7 @@ mod tests {
             d.fastest_pole,
             d.sampled_spectral_radius.unwrap_or(f64::NAN)
         );
+        println!("  timings {:?}", d.timings);
         for c in &d.cop {
             println!(
                 "  CoP frame #{}: fz {:.3} N, ({:+.5e}, {:+.5e}) m, margin {:.4e} m, inside {}",
@@ -625,9 +703,12 @@ mod tests {
             );
             check(&d, nv, 12);
             assert!(d.cop.iter().all(|c| c.inside && c.unilateral));
-            // Target ≤ 1 s per pose in release; debug builds are ~10–30×
-            // slower, so only a loose bound here.
-            assert!(elapsed.as_secs_f64() < 60.0, "{elapsed:?}");
+            // Target ≤ 1 s per pose, checked in release builds only (a
+            // debug build takes ~5 s, mostly linearize, CARE and the
+            // diagnostic SVDs; see `timings`).
+            if !cfg!(debug_assertions) {
+                assert!(elapsed.as_secs_f64() < 1.0, "{elapsed:?}");
+            }
         }
     }
 
