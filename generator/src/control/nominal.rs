@@ -125,6 +125,9 @@ pub struct JointCorrection {
     pub name: String,
     /// `θ_final − θ_given` (rad, or m for prismatic joints).
     pub delta: f64,
+    /// The corrected angle is within the URDF position limits (true when
+    /// the joint has none). Not enforced by the IK, only reported.
+    pub within_limits: bool,
 }
 
 /// How flat one contact is at the final pose.
@@ -388,11 +391,14 @@ pub fn nominal_pose_flat(
         .iter()
         .map(|&b| {
             let body = &model.bodies[b];
+            let x = current[body.idx_q - 7];
             JointCorrection {
                 q_index: body.idx_q,
                 v_index: body.idx_v,
                 name: body.joint_name.clone(),
-                delta: current[body.idx_q - 7] - joints[body.idx_q - 7],
+                delta: x - joints[body.idx_q - 7],
+                within_limits: body.limits.lower.is_none_or(|lo| x >= lo)
+                    && body.limits.upper.is_none_or(|hi| x <= hi),
             }
         })
         .collect();
@@ -492,6 +498,13 @@ pub(crate) mod tests {
                 )
             })
             .expect("talos_reduced loads");
+        println!(
+            "talos_reduced: nq {}, nv {}, mass {:.3} kg, {} load warnings",
+            model.nq,
+            model.nv,
+            model.total_mass(),
+            model.warnings.len()
+        );
         let leg = [0.0, 0.0, -0.411354, 0.859395, -0.448041, -0.001708];
         let arm_l = [0.25847, 0.173046, -0.0002, -0.525366, 0.0, 0.0, 0.1];
         let arm_r = [-0.25847, -0.173046, 0.0002, -0.525366, 0.0, 0.0, 0.1];
@@ -523,7 +536,15 @@ pub(crate) mod tests {
     fn print_pose(what: &str, p: &FlatPose) {
         println!("{what}: {} iterations", p.iterations);
         for c in &p.corrections {
-            println!("  q[{}] {:<22} Δ = {:+.6e} rad", c.q_index, c.name, c.delta);
+            let lim = if c.within_limits {
+                ""
+            } else {
+                " (outside limits)"
+            };
+            println!(
+                "  q[{}] {:<22} Δ = {:+.6e} rad{lim}",
+                c.q_index, c.name, c.delta
+            );
         }
         for f in &p.flatness {
             println!(
@@ -622,6 +643,7 @@ pub(crate) mod tests {
         assert!(p.max_correction() < 0.5);
         for c in &p.corrections {
             assert!(c.name.starts_with("leg_right"), "{}", c.name);
+            assert!(c.within_limits, "{c:?}");
         }
     }
 }
