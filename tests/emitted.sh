@@ -1,13 +1,19 @@
 #!/usr/bin/env bash
 # Generates the bundled robots' crates and runs each crate's own
 # equivalence test (10,000 random states, bit for bit against the engine):
-# humanoid38 in f64 and f32, lower_body16 in f32.
+# humanoid38 in f64 and f32, lower_body16 in f32, talos_reduced in f64
+# (each with its controller: tests/controller.rs, 10,000 states).
 # All emitted crates share one target dir so the engine compiles once; each
 # gets its own package name (--name) so cargo never mixes up their binaries.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 cargo build --release -p tauforge
+# talos_reduced comes from pip's example-robot-data (the oracle's venv).
+if [ -z "${EXAMPLE_ROBOT_DATA:-}" ]; then
+    EXAMPLE_ROBOT_DATA="$(bash tests/oracle/run.sh --robots-dir)"
+    export EXAMPLE_ROBOT_DATA
+fi
 TF="$ROOT/target/release/tauforge"
 OUT="$ROOT/target/emitted"
 export CARGO_TARGET_DIR="$OUT/target"
@@ -29,6 +35,7 @@ run() { # name input args...
 run humanoid38_f64 examples/humanoid38.toml
 run humanoid38_f32 examples/humanoid38.toml --scalar f32
 run lower_body16_f32 examples/lower_body16.toml
+run talos_reduced_f64 examples/talos_reduced.toml
 
 # The emitted crate builds for other no_std targets too.
 for target in thumbv8m.main-none-eabihf riscv32imac-unknown-none-elf; do

@@ -104,20 +104,39 @@ pub fn run(input: &Path, out: &Path, over: &Overrides) -> Result<(), Box<dyn std
         for e in &s.entries {
             let d = &e.design;
             eprintln!(
-                "  {:<16} [{}] s={:<6} rank {:>3}, CARE residual {:.1e}, max Re λ {:.3}, fastest pole {:.1} rad/s, ρ(dt) {:.6}, cond(A) {:.1e} → {:.1e}, |τ0| {:.1} N·m, {:.2} s",
+                "  {:<16} [{}] s={:<6} rank {:>3}, Riccati residual {:.1e}, max Re λ {:.3}, fastest pole {:.1} rad/s, ρ(dt) {:.6}, cond(A) {:.1e} → {:.1e}, |τ0| {:.1} N·m, {:.2} s",
                 e.pose,
                 s.sets[e.set],
                 e.schedule,
                 d.realization.rank,
-                d.reduced.residual_rel,
-                d.reduced.closed_loop_max_real,
-                d.reduced.fastest_pole,
+                d.riccati_residual,
+                d.closed_loop_max_real,
+                d.fastest_pole,
                 d.sampled_spectral_radius.unwrap_or(f64::NAN),
                 d.cond_a_unprojected.0,
                 d.cond_a_projected.0,
                 e.tau0.iter().fold(0.0f64, |m, x| m.max(x.abs())),
                 e.seconds
             );
+            for c in &e.nominal.corrections {
+                eprintln!(
+                    "    IK correction {:<20} {:+.3e} rad{}",
+                    c.name,
+                    c.delta,
+                    if c.within_limits { "" } else { " (OUTSIDE its URDF limits)" }
+                );
+            }
+            for c in &d.cop {
+                eprintln!(
+                    "    CoP {:<16} ({:+.4}, {:+.4}) m, fz {:.1} N, margin {:+.4} m{}",
+                    g.model.frames[c.frame].name,
+                    c.cop[0],
+                    c.cop[1],
+                    c.fz,
+                    c.margin,
+                    if c.inside && c.unilateral { "" } else { " — OUTSIDE the sole or pulling: not a physical equilibrium" }
+                );
+            }
         }
     }
     Ok(())

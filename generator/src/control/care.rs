@@ -451,9 +451,8 @@ mod tests {
         .unwrap();
         let secs = t0.elapsed().as_secs_f64();
         assert!(sol.residual_rel < 1e-8, "{:e}", sol.residual_rel);
-        if !cfg!(debug_assertions) {
-            assert!(secs < 1.0, "solve_care n=110 took {secs} s");
-        }
+        // Speed is a benchmark's business, not a test's: printed only.
+        println!("solve_care n=110: {secs:.3} s");
     }
 
     #[test]

@@ -27,7 +27,7 @@
 use super::svd::left_singular;
 use super::ControlError;
 use crate::engine::configuration::rot_to_quat;
-use crate::engine::configuration::{difference, integrate, log_so3};
+use crate::engine::configuration::{integrate, log_so3};
 use crate::engine::constrained::{constrained_dynamics, ConstrainedError};
 use crate::engine::contact::Contact;
 use crate::engine::data::Data;
@@ -113,7 +113,7 @@ pub struct NominalPose {
 
 /// Checks that the model has a free-flyer body 0 with `v` indices 0..6 and
 /// returns the number of actuated coordinates `NV − 6`.
-fn floating_base(model: &Model) -> Result<usize, LinearizeError> {
+pub(crate) fn floating_base(model: &Model) -> Result<usize, LinearizeError> {
     match (model.base, model.bodies.first()) {
         (BaseKind::Floating, Some(b))
             if b.kind == JointKind::FreeFlyer && b.idx_q == 0 && b.idx_v == 0 && model.nv >= 6 =>
@@ -141,7 +141,7 @@ fn check_len(what: &'static str, x: &[f64], expected: usize) -> Result<(), Linea
 }
 
 /// Validates a configuration: length NQ, finite, unit base quaternion.
-fn check_q(model: &Model, q: &[f64]) -> Result<(), LinearizeError> {
+pub(crate) fn check_q(model: &Model, q: &[f64]) -> Result<(), LinearizeError> {
     check_len("q", q, model.nq)?;
     let n = (q[3] * q[3] + q[4] * q[4] + q[5] * q[5] + q[6] * q[6]).sqrt();
     if !((n - 1.0).abs() < 1e-9) {
@@ -513,7 +513,15 @@ pub fn kinetic_energy_projection(lin: &Linearization) -> Result<Projection, Line
 pub fn state_error(model: &Model, q0: &[f64], q: &[f64]) -> Result<Vec<f64>, LinearizeError> {
     check_q(model, q0)?;
     check_q(model, q)?;
-    Ok(difference(model, q0, q))
+    // The one chart ⊖ of the linearization, the tick and the simulator:
+    // tauforge_runtime::control::difference (base [R₀ᵀ(p − p₀); log(R₀ᵀR)]).
+    // The central differences perturb single coordinates with q·exp(ε·e_i),
+    // which coincides with that chart's inverse on single coordinates.
+    let layout = crate::control::law::layout(model);
+    let mut out = vec![0.0; model.nv];
+    tauforge_runtime::control::difference(&layout, q0, q, &mut out)
+        .map_err(|e| LinearizeError::InvalidArgument(format!("q ⊖ q0: {e}")))?;
+    Ok(out)
 }
 
 /// World rotation of the base of `q` (for diagnostics).

@@ -21,6 +21,9 @@
 //! | [`svd`] | one-sided Jacobi SVD (rank decisions, condition numbers) |
 //! | [`lqr`] | continuous and sampled LQR design with diagnostics |
 //! | [`linearize`] | nominal pose, feed-forward `τ₀`, eq. (8)–(12) by central differences, projection eq. (13)–(14) |
+//! | [`nominal`] | nominal pose with every contact flat: anchor placement + damped Gauss–Newton IK of the other legs |
+//! | [`cop`] | centre of pressure of each flat contact from the static wrench, support-polygon check |
+//! | [`costs`] | task-space cost `TᵀQ̂T` (eqs. (17)–(18)) and the LQR-momentum cost (eqs. (19)–(27)) |
 //! | [`design`] | the whole-body pipeline: linearize, project, realize, LQR |
 //!
 //! No function panics on bad input; all return [`ControlError`].
@@ -35,6 +38,8 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod care;
+pub mod cop;
+pub mod costs;
 pub mod dare;
 pub mod design;
 pub mod discretize;
@@ -44,6 +49,7 @@ pub mod law;
 pub mod heatmap;
 pub mod lqr;
 pub mod lyapunov;
+pub mod nominal;
 pub mod realization;
 pub mod report;
 pub mod schedule;

@@ -75,20 +75,22 @@ pub fn controller_json(model: &Model, rc: &ResolvedController, s: &GainSchedule,
                 "q0": e.q0,
                 "tau0": e.tau0,
                 "contact_force": d.feedforward.force.iter().copied().collect::<Vec<f64>>(),
+                "ik_corrections": e.nominal.corrections.iter().map(|c| json!({"joint": c.name, "q_index": c.q_index, "delta": c.delta, "within_limits": c.within_limits})).collect::<Vec<_>>(),
+                "cop": d.cop.iter().map(|c| json!({"frame": model.frames[c.frame].name, "fz": c.fz, "cop": c.cop, "margin": c.margin, "inside": c.inside, "unilateral": c.unilateral})).collect::<Vec<_>>(),
                 "A": mat(&d.realization.a_r),
                 "B": mat(&d.realization.b_r),
                 "Q": mat(&q_r),
                 "R": mat(&d.r_cost),
-                "K": mat(&d.reduced.k),
+                "K": mat(&d.k_reduced),
                 "basis": mat(&v.transpose()),
                 "K_full": mat(&e.k),
                 "phi0": mat(&d.linearization.phi0),
                 "B_full": mat(&d.linearization.b),
                 "diagnostics": {
                     "rank": d.realization.rank,
-                    "care_residual_rel": d.reduced.residual_rel,
-                    "closed_loop_max_real": d.reduced.closed_loop_max_real,
-                    "fastest_pole": d.reduced.fastest_pole,
+                    "riccati_residual_rel": d.riccati_residual,
+                    "closed_loop_max_real": d.closed_loop_max_real,
+                    "fastest_pole": d.fastest_pole,
                     "sampled_spectral_radius": d.sampled_spectral_radius,
                     "cond_A_unprojected": d.cond_a_unprojected.0,
                     "cond_A_unprojected_nonzero": d.cond_a_unprojected.1,
@@ -150,7 +152,7 @@ mod tests {
             }
         }
         // K_full = K · basis.
-        let kr = &s.entries[0].design.reduced.k;
+        let kr = &s.entries[0].design.k_reduced;
         let v = &s.entries[0].design.realization.basis;
         assert!((kr * v.transpose() - k).amax() <= 1e-12 * k.amax());
         assert_eq!(back["joint_names"].as_array().unwrap().len(), m.nv - 6);

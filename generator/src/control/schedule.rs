@@ -7,16 +7,15 @@
 //! only between entries of the same set.
 
 use super::design::{design_lqr, WholeBodyLqr};
-use super::linearize::{nominal_pose_on_ground, FlatnessError, LinearizeError};
-use super::spec::ResolvedController;
+use super::cop::SoleGeometry;
+use super::linearize::LinearizeError;
+use super::nominal::{nominal_pose_flat, FlatPose, NominalOptions};
+use super::spec::{ResolvedContact, ResolvedController};
 use crate::engine::contact::Contact;
 use crate::model::{JointKind, Model};
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 use std::time::Instant;
-
-/// Height/tilt below which a contact counts as on the ground.
-pub const FLAT_TOL: f64 = 1e-9;
 
 /// One entry of the gain table.
 #[derive(Clone, Debug)]
@@ -33,9 +32,9 @@ pub struct ScheduleEntry {
     pub tau0: Vec<f64>,
     /// The full-coordinate gain (NU × 2NV) on `x = [q ⊖ q₀; v]`.
     pub k: DMatrix<f64>,
-    /// How far each non-anchor contact of the set is from flat on the
-    /// ground at `q₀`.
-    pub flatness: Vec<FlatnessError>,
+    /// The nominal pose: IK corrections of the joints given in the config
+    /// (if any contact was off the ground) and the final flatness.
+    pub nominal: FlatPose,
     /// The design and its diagnostics.
     pub design: WholeBodyLqr,
     /// Wall-clock time of this design (s); reports only, never emitted.
@@ -103,18 +102,19 @@ fn design_one(model: &Model, rc: &ResolvedController, index: usize) -> Result<Sc
     let fail = |reason: String| ScheduleError { index, pose: p.name.clone(), reason };
     let lin = |e: LinearizeError| fail(e.to_string());
     let contacts: Vec<Contact> = rc.sets[p.set].1.iter().map(|&c| rc.contacts[c].contact).collect();
-    let anchor = contacts.first().map(|c| c.frame()).ok_or_else(|| fail("empty contact set".into()))?;
-    let others: Vec<usize> = contacts.iter().skip(1).map(|c| c.frame()).collect();
-    let nominal = nominal_pose_on_ground(model, &p.joints, anchor, &others).map_err(lin)?;
-    for f in &nominal.others {
-        if f.height.abs() > FLAT_TOL || f.tilt.abs() > FLAT_TOL {
-            return Err(fail(format!(
-                "frame \"{}\" is {:.3e} m above the ground and tilted {:.3e} rad when frame \"{}\" is flat on it: adjust the leg joints",
-                model.frames[f.frame].name, f.height, f.tilt, model.frames[anchor].name
-            )));
-        }
+    if contacts.is_empty() {
+        return Err(fail("empty contact set".into()));
     }
-    let design = design_lqr(model, &nominal.q, &contacts, &rc.options).map_err(lin)?;
+    // Every contact on the ground; the other legs corrected by IK if needed.
+    let nominal = nominal_pose_flat(model, &p.joints, &contacts, &NominalOptions::default()).map_err(|e| fail(e.to_string()))?;
+    // Sole geometry for the CoP report, if every flat contact of the set has corners.
+    let flat: Vec<&ResolvedContact> =
+        rc.sets[p.set].1.iter().map(|&c| &rc.contacts[c]).filter(|c| matches!(c.contact, Contact::Flat6D { .. })).collect();
+    let mut options = rc.options.clone();
+    if flat.iter().all(|c| !c.corners.is_empty()) {
+        options.soles = flat.iter().map(|c| SoleGeometry { corners: c.corners.clone() }).collect();
+    }
+    let design = design_lqr(model, &nominal.q, &contacts, &options).map_err(lin)?;
     Ok(ScheduleEntry {
         pose: p.name.clone(),
         set: p.set,
@@ -122,7 +122,7 @@ fn design_one(model: &Model, rc: &ResolvedController, index: usize) -> Result<Sc
         q0: nominal.q.clone(),
         tau0: design.feedforward.tau.iter().copied().collect(),
         k: design.k.clone(),
-        flatness: nominal.others,
+        nominal: nominal.clone(),
         design,
         seconds: t.elapsed().as_secs_f64(),
     })
@@ -178,7 +178,7 @@ mod tests {
         for e in &s.entries {
             assert_eq!(e.k.shape(), (nu, 2 * m.nv));
             assert_eq!(e.tau0.len(), nu);
-            assert!(e.design.reduced.residual_rel <= 1e-9);
+            assert!(e.design.riccati_residual <= 1e-9);
             assert!(e.design.sampled_spectral_radius.unwrap() < 1.0);
         }
         // Same pose, same set: the same design, whatever the thread.

@@ -6,7 +6,9 @@
 //!
 //! Every error names the config file, the table entry and the reason.
 
-use crate::control::design::DesignOptions;
+use crate::control::costs::MomentumWeights;
+use crate::control::design::{DesignOptions, StateCost};
+use crate::control::lqr::SampledDesign;
 use crate::engine::contact::Contact;
 use crate::model::{JointKind, Model};
 use serde::{Deserialize, Serialize};
@@ -304,8 +306,42 @@ pub fn resolve(
     let el = "controller";
     let mut options = DesignOptions::default();
     options.r = positive(el, "r", controller.r, options.r)?;
-    options.q_pos = positive(el, "q_pos", controller.q_pos, options.q_pos)?;
-    options.q_vel = positive(el, "q_vel", controller.q_vel, options.q_vel)?;
+    options.cost = match controller.kind {
+        ControllerKind::Lqr => {
+            if controller.q_com.is_some() || controller.q_momentum.is_some() || controller.q_reg_pos.is_some() || controller.q_reg_vel.is_some() {
+                return Err(err(el, "q_com, q_momentum, q_reg_pos and q_reg_vel are weights of kind = \"lqr-momentum\""));
+            }
+            let StateCost::Joint { q_pos, q_vel } = StateCost::JOINT_DEFAULT else {
+                return Err(err(el, "internal: joint default"));
+            };
+            StateCost::Joint {
+                q_pos: positive(el, "q_pos", controller.q_pos, q_pos)?,
+                q_vel: positive(el, "q_vel", controller.q_vel, q_vel)?,
+            }
+        }
+        ControllerKind::LqrMomentum => {
+            if controller.q_pos.is_some() || controller.q_vel.is_some() {
+                return Err(err(el, "q_pos and q_vel are weights of kind = \"lqr\"; lqr-momentum takes q_com, q_momentum, q_reg_pos, q_reg_vel"));
+            }
+            let d = MomentumWeights::default();
+            let w = MomentumWeights {
+                q_com: controller.q_com.unwrap_or(d.q_com),
+                q_g: controller.q_momentum.unwrap_or(d.q_g),
+                reg_base_pos: positive(el, "q_reg_pos", controller.q_reg_pos, d.reg_base_pos)?,
+                reg_joint_pos: positive(el, "q_reg_pos", controller.q_reg_pos, d.reg_joint_pos)?,
+                reg_base_vel: positive(el, "q_reg_vel", controller.q_reg_vel, d.reg_base_vel)?,
+                reg_joint_vel: positive(el, "q_reg_vel", controller.q_reg_vel, d.reg_joint_vel)?,
+            };
+            if w.q_com.iter().chain(w.q_g.iter()).any(|x| !(x.is_finite() && *x >= 0.0)) {
+                return Err(err(el, "q_com and q_momentum must be finite and ≥ 0"));
+            }
+            StateCost::Momentum(w)
+        }
+    };
+    options.method = match controller.design {
+        DesignKind::Continuous => SampledDesign::ContinuousChecked,
+        DesignKind::Discrete => SampledDesign::Dare,
+    };
     options.epsilon = positive(el, "epsilon", controller.epsilon, options.epsilon)?;
     options.dt = Some(positive(el, "dt", controller.dt, options.dt.unwrap_or(1e-3))?);
     Ok(ResolvedController { contacts: rc, sets: rs, poses: rp, options, spec: controller.clone() })
@@ -348,6 +384,11 @@ mod tests {
         assert_eq!(r.sets, vec![("double".to_string(), vec![0, 1])]);
         assert_eq!(r.poses[0].joints.len(), m.nq - 7);
         assert_eq!(r.options, DesignOptions::default());
+        let mom = ControllerSpec { kind: ControllerKind::LqrMomentum, q_com: Some([1.0, 2.0, 3.0]), ..Default::default() };
+        let r = resolve(&m, &mom, &soles(), &double(), &[pose("stand", 0.0, &[])]).unwrap();
+        assert!(matches!(r.options.cost, StateCost::Momentum(w) if w.q_com == [1.0, 2.0, 3.0]));
+        let bad = ControllerSpec { q_pos: Some(1.0), ..mom };
+        assert!(resolve(&m, &bad, &soles(), &double(), &[pose("stand", 0.0, &[])]).unwrap_err().reason.contains("lqr-momentum"));
         let knee = m.bodies.iter().find(|b| b.joint_name.contains("knee")).unwrap();
         let r = resolve(&m, &ControllerSpec::default(), &soles(), &double(), &[pose("bent", 1.0, &[(&knee.joint_name, 0.4)])]).unwrap();
         assert_eq!(r.poses[0].joints[knee.idx_q - 7], 0.4);
