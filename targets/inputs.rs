@@ -133,3 +133,119 @@ pub fn fill_f32(rng: &mut XorShift64, floating_base: bool, q: &mut [f32], v: &mu
         *x = rng.unit_f32();
     }
 }
+
+// ---------------------------------------------------------------------------
+// Controller inputs (the emitted `controller::step`), format version 2.
+//
+// CONTROLLER_PER_ENTRY calls per gain-table entry, in table order, then
+// CONTROLLER_EXTRA calls on entry 0's state with a fault injected; one
+// generator seeded with CONTROLLER_SEED for all of them. Case `kind` of an
+// entry (set `set`, schedule `own`, nominal `q0`; `lo`/`hi` the smallest and
+// largest schedule of its set), all in the board's scalar:
+//   state: q = q0; q[0..3] += 0.05*u (base position);
+//          q[3..7] += 0.05*u each, then renormalised exactly as in
+//          fill_*: n2 = ((x*x + y*y) + z*z) + w*w, n = sqrt(n2), x/n ...;
+//          every joint q[7..] += 0.1*u; then v[j] = 0.5*u for every j
+//          (u: one draw each, in index order; the base only with a
+//          floating base, else every q[j] += 0.1*u)
+//   schedule: kind 0: lo - 0.25 (below the range, clamped)
+//             kind 1: own + 0.05*u (near the entry)
+//             kind 2: hi + 0.25 (above the range, clamped)
+//             kind 3: lo + (hi - lo) * (0.5*u + 0.5) (inside the range)
+// Extra calls (kind 1 state of entry 0, then): 0: q[NQ-1] = NaN;
+// 1: v[0] = +inf; 2: schedule = NaN (these three: safe torque off);
+// 3: set = u16::MAX (an unknown set: an error, zero torques).
+
+/// Seed of the controller inputs.
+pub const CONTROLLER_SEED: u64 = 0xC0DE_5EED_0F0D_2026;
+/// Controller calls per gain-table entry.
+pub const CONTROLLER_PER_ENTRY: usize = 4;
+/// Controller calls with an injected fault, after the per-entry ones.
+pub const CONTROLLER_EXTRA: usize = 4;
+
+/// Number of controller calls for a table of `n_entries` entries.
+pub const fn controller_calls(n_entries: usize) -> usize {
+    n_entries * CONTROLLER_PER_ENTRY + CONTROLLER_EXTRA
+}
+
+/// Call `k`: (entry index, case kind, injected fault if any).
+pub const fn controller_case(k: usize, n_entries: usize) -> (usize, usize, Option<usize>) {
+    if k < n_entries * CONTROLLER_PER_ENTRY {
+        (k / CONTROLLER_PER_ENTRY, k % CONTROLLER_PER_ENTRY, None)
+    } else {
+        (0, 1, Some(k - n_entries * CONTROLLER_PER_ENTRY))
+    }
+}
+
+macro_rules! controller_inputs {
+    ($state:ident, $fault:ident, $t:ty, $unit:ident, $sqrt:path) => {
+        /// One controller call's state and schedule value (see above).
+        #[allow(clippy::too_many_arguments)]
+        pub fn $state(
+            rng: &mut XorShift64,
+            floating_base: bool,
+            kind: usize,
+            q0: &[$t],
+            own: $t,
+            lo: $t,
+            hi: $t,
+            q: &mut [$t],
+            v: &mut [$t],
+        ) -> $t {
+            for (x, &x0) in q.iter_mut().zip(q0) {
+                *x = x0;
+            }
+            let joints: &mut [$t] = match (floating_base, q) {
+                (true, [px, py, pz, qx, qy, qz, qw, joints @ ..]) => {
+                    *px += 0.05 * rng.$unit();
+                    *py += 0.05 * rng.$unit();
+                    *pz += 0.05 * rng.$unit();
+                    let x = *qx + 0.05 * rng.$unit();
+                    let y = *qy + 0.05 * rng.$unit();
+                    let z = *qz + 0.05 * rng.$unit();
+                    let w = *qw + 0.05 * rng.$unit();
+                    let n = $sqrt(((x * x + y * y) + z * z) + w * w);
+                    *qx = x / n;
+                    *qy = y / n;
+                    *qz = z / n;
+                    *qw = w / n;
+                    joints
+                }
+                (_, all) => all,
+            };
+            for x in joints.iter_mut() {
+                *x += 0.1 * rng.$unit();
+            }
+            for x in v.iter_mut() {
+                *x = 0.5 * rng.$unit();
+            }
+            match kind {
+                0 => lo - 0.25,
+                1 => own + 0.05 * rng.$unit(),
+                2 => hi + 0.25,
+                _ => lo + (hi - lo) * (0.5 * rng.$unit() + 0.5),
+            }
+        }
+
+        /// Injects fault `fault` (see above) into a controller call.
+        pub fn $fault(fault: usize, q: &mut [$t], v: &mut [$t], schedule: &mut $t, set: &mut u16) {
+            match fault {
+                0 => {
+                    if let Some(x) = q.last_mut() {
+                        *x = <$t>::NAN;
+                    }
+                }
+                1 => {
+                    if let Some(x) = v.first_mut() {
+                        *x = <$t>::INFINITY;
+                    }
+                }
+                2 => *schedule = <$t>::NAN,
+                _ => *set = u16::MAX,
+            }
+        }
+    };
+}
+
+controller_inputs!(controller_state_f64, controller_fault_f64, f64, unit_f64, libm::sqrt);
+controller_inputs!(controller_state_f32, controller_fault_f32, f32, unit_f32, libm::sqrtf);

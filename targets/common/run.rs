@@ -16,6 +16,7 @@ pub mod inputs {
     include!("../inputs.rs");
 }
 
+use crate::dynamics::controller::{self, Status};
 use crate::dynamics::{Real, NQ, NV};
 
 /// A floating base has a quaternion (4 coordinates) for its 3 rotational
@@ -23,7 +24,10 @@ use crate::dynamics::{Real, NQ, NV};
 const FLOATING_BASE: bool = NQ == NV + 1;
 
 /// Format version printed in the header line.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
+
+/// Calls of `controller::step` (see inputs.rs).
+const CONTROLLER_CALLS: usize = inputs::controller_calls(controller::N_ENTRIES);
 
 /// Where the output bytes go (semihosting on the boards).
 pub trait Sink {
@@ -40,6 +44,19 @@ pub trait BoardScalar: Copy {
     const SENTINEL: Self;
     fn bits(self) -> u64;
     fn fill(rng: &mut inputs::XorShift64, floating_base: bool, q: &mut [Self], v: &mut [Self], a: &mut [Self]);
+    #[allow(clippy::too_many_arguments)]
+    fn controller_state(
+        rng: &mut inputs::XorShift64,
+        floating_base: bool,
+        kind: usize,
+        q0: &[Self],
+        own: Self,
+        lo: Self,
+        hi: Self,
+        q: &mut [Self],
+        v: &mut [Self],
+    ) -> Self;
+    fn controller_fault(fault: usize, q: &mut [Self], v: &mut [Self], schedule: &mut Self, set: &mut u16);
 }
 
 impl BoardScalar for f32 {
@@ -54,6 +71,24 @@ impl BoardScalar for f32 {
     fn fill(rng: &mut inputs::XorShift64, fb: bool, q: &mut [f32], v: &mut [f32], a: &mut [f32]) {
         inputs::fill_f32(rng, fb, q, v, a)
     }
+    #[inline]
+    fn controller_state(
+        rng: &mut inputs::XorShift64,
+        fb: bool,
+        kind: usize,
+        q0: &[f32],
+        own: f32,
+        lo: f32,
+        hi: f32,
+        q: &mut [f32],
+        v: &mut [f32],
+    ) -> f32 {
+        inputs::controller_state_f32(rng, fb, kind, q0, own, lo, hi, q, v)
+    }
+    #[inline]
+    fn controller_fault(fault: usize, q: &mut [f32], v: &mut [f32], schedule: &mut f32, set: &mut u16) {
+        inputs::controller_fault_f32(fault, q, v, schedule, set)
+    }
 }
 
 impl BoardScalar for f64 {
@@ -67,6 +102,24 @@ impl BoardScalar for f64 {
     #[inline]
     fn fill(rng: &mut inputs::XorShift64, fb: bool, q: &mut [f64], v: &mut [f64], a: &mut [f64]) {
         inputs::fill_f64(rng, fb, q, v, a)
+    }
+    #[inline]
+    fn controller_state(
+        rng: &mut inputs::XorShift64,
+        fb: bool,
+        kind: usize,
+        q0: &[f64],
+        own: f64,
+        lo: f64,
+        hi: f64,
+        q: &mut [f64],
+        v: &mut [f64],
+    ) -> f64 {
+        inputs::controller_state_f64(rng, fb, kind, q0, own, lo, hi, q, v)
+    }
+    #[inline]
+    fn controller_fault(fault: usize, q: &mut [f64], v: &mut [f64], schedule: &mut f64, set: &mut u16) {
+        inputs::controller_fault_f64(fault, q, v, schedule, set)
     }
 }
 
@@ -170,6 +223,8 @@ pub fn run<S: Sink>(sink: &mut S) {
     out.hex(inputs::SEED, 16);
     out.bytes(b" frames=");
     out.bytes(FRAMES.as_bytes());
+    out.bytes(b" controller=");
+    out.dec(CONTROLLER_CALLS);
     out.byte(b'\n');
 
     let s = Real::SENTINEL;
@@ -221,6 +276,49 @@ pub fn run<S: Sink>(sink: &mut S) {
         let (mut rot, mut trans) = ([[s; 3]; 3], [s; 3]);
         dynamics::frame_placement_r_sole(&q, &mut rot, &mut trans);
         out.line("frame_placement_r_sole", k, rot.iter().flatten().chain(&trans));
+    }
+
+    // The controller: CONTROLLER_CALLS ticks on inputs made from the gain
+    // table's own entries (inputs.rs), each printed with its status.
+    let mut rng = inputs::XorShift64::new(inputs::CONTROLLER_SEED);
+    let table = &controller::TABLE;
+    for k in 0..CONTROLLER_CALLS {
+        let (e, kind, fault) = inputs::controller_case(k, controller::N_ENTRIES);
+        let Some(entry) = table.get(e) else { break };
+        let (mut lo, mut hi) = (entry.schedule, entry.schedule);
+        for x in table.iter().filter(|x| x.set == entry.set) {
+            if x.schedule < lo {
+                lo = x.schedule;
+            }
+            if x.schedule > hi {
+                hi = x.schedule;
+            }
+        }
+        let (mut q, mut v) = ([s; NQ], [s; NV]);
+        let mut sched = Real::controller_state(&mut rng, FLOATING_BASE, kind, entry.q0, entry.schedule, lo, hi, &mut q, &mut v);
+        let mut set = entry.set;
+        if let Some(f) = fault {
+            Real::controller_fault(f, &mut q, &mut v, &mut sched, &mut set);
+        }
+        let mut tau = [s; controller::NU];
+        let status: u64 = match controller::step(set, sched, &q, &v, &mut tau) {
+            Ok(Status::Ok) => 0,
+            Ok(Status::Saturated) => 1,
+            Ok(Status::SafeTorqueOffInput) => 2,
+            Ok(Status::SafeTorqueOffOutput) => 3,
+            Err(_) => 4,
+        };
+        out.line("controller_q", k, &q);
+        out.line("controller_v", k, &v);
+        out.line("controller_schedule", k, &[sched]);
+        out.bytes(b"controller_status ");
+        out.dec(k);
+        out.byte(b' ');
+        out.hex(set as u64, 4);
+        out.byte(b' ');
+        out.hex(status, 1);
+        out.byte(b'\n');
+        out.line("controller_step", k, &tau);
     }
     out.bytes(b"done\n");
     out.flush();
