@@ -50,7 +50,7 @@ board_run() {
 # The host test: the board's bits against the engine run on the host.
 board_vs_engine() {
     (cd "$TARGETS_DIR/.." && env -u CARGO_TARGET_DIR cargo run --release -q -p tauforge-workspace-tests --bin compare-board -- \
-        examples/robots/humanoid38.urdf "$BOARD_DIR/$1.txt")
+        examples/humanoid38.toml "$BOARD_DIR/$1.txt")
 }
 for c in "${FIRMWARES[@]}"; do
     step "$c runs under QEMU" board_run "$c"

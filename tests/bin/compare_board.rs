@@ -1,9 +1,13 @@
-//! Compares a board's output (targets/README.md, format version 1) with the
-//! tauforge engine run on the host on the same inputs, in the same scalar
-//! type: bit for bit, except the sign of an exact zero and NaN payloads.
+//! Compares a board's output (targets/README.md, format version 2; 1 is
+//! read too) with the tauforge engine run on the host on the same inputs, in
+//! the same scalar type: bit for bit, except the sign of an exact zero and
+//! NaN payloads. The `controller_*` lines are checked against the
+//! engine-side law (`tauforge::control::law::EngineController`) on the
+//! schedule designed from the config, statuses included.
 //!
-//! `compare-board URDF BOARD.txt`: exits 0 when equivalent, 1 otherwise,
-//! and prints the per-function table.
+//! `compare-board CONFIG.toml|URDF BOARD.txt`: exits 0 when equivalent, 1
+//! otherwise, and prints the per-function table. A board that ran the
+//! controller needs the TOML config it was generated from.
 
 use std::collections::BTreeMap;
 use std::process::ExitCode;
@@ -16,6 +20,9 @@ use tauforge::engine::{Data, Scalar};
 use tauforge::model::urdf::{load, LoadOptions};
 use tauforge::model::Model;
 use tauforge::verify::{inputs, Bits, Tally};
+use tauforge::Config;
+use tauforge::control::law::EngineController;
+use tauforge_runtime::control::Status;
 
 /// One parsed board run.
 struct Board {
@@ -24,6 +31,8 @@ struct Board {
     nv: usize,
     samples: usize,
     frames: Vec<String>,
+    /// Controller calls (header `controller=`; 0 in version 1).
+    controller: usize,
     lines: BTreeMap<(String, usize), Vec<u64>>,
 }
 
@@ -31,8 +40,8 @@ fn parse(text: &str) -> Result<Board, String> {
     let mut lines = text.lines();
     let header = lines.next().ok_or("empty board output")?;
     let mut words = header.split(' ');
-    if words.next() != Some("tauforge-board") || words.next() != Some("1") {
-        return Err(format!("not a version-1 board output: {header}"));
+    if words.next() != Some("tauforge-board") || !matches!(words.next(), Some("1" | "2")) {
+        return Err(format!("not a version-1 or -2 board output: {header}"));
     }
     let mut kv = BTreeMap::new();
     for w in words {
@@ -48,6 +57,7 @@ fn parse(text: &str) -> Result<Board, String> {
         nv: num("nv")?,
         samples: num("samples")?,
         frames: get("frames")?.split(',').filter(|s| !s.is_empty()).map(String::from).collect(),
+        controller: if kv.contains_key("controller") { num("controller")? } else { 0 },
         lines: BTreeMap::new(),
     };
     let mut done = false;
@@ -68,9 +78,22 @@ fn parse(text: &str) -> Result<Board, String> {
     Ok(board)
 }
 
-trait FromBits: Scalar + Bits {
+trait FromBits: Scalar + Bits + tauforge_runtime::control::Real {
     fn from_bits64(b: u64) -> Self;
     fn fill(rng: &mut inputs::XorShift64, floating: bool, q: &mut [Self], v: &mut [Self], a: &mut [Self]);
+    #[allow(clippy::too_many_arguments)]
+    fn controller_state(
+        rng: &mut inputs::XorShift64,
+        floating: bool,
+        kind: usize,
+        q0: &[Self],
+        own: Self,
+        lo: Self,
+        hi: Self,
+        q: &mut [Self],
+        v: &mut [Self],
+    ) -> Self;
+    fn controller_fault(fault: usize, q: &mut [Self], v: &mut [Self], schedule: &mut Self, set: &mut u16);
 }
 impl FromBits for f32 {
     fn from_bits64(b: u64) -> Self {
@@ -79,6 +102,22 @@ impl FromBits for f32 {
     fn fill(rng: &mut inputs::XorShift64, floating: bool, q: &mut [f32], v: &mut [f32], a: &mut [f32]) {
         inputs::fill_f32(rng, floating, q, v, a)
     }
+    fn controller_state(
+        rng: &mut inputs::XorShift64,
+        floating: bool,
+        kind: usize,
+        q0: &[f32],
+        own: f32,
+        lo: f32,
+        hi: f32,
+        q: &mut [f32],
+        v: &mut [f32],
+    ) -> f32 {
+        inputs::controller_state_f32(rng, floating, kind, q0, own, lo, hi, q, v)
+    }
+    fn controller_fault(fault: usize, q: &mut [f32], v: &mut [f32], schedule: &mut f32, set: &mut u16) {
+        inputs::controller_fault_f32(fault, q, v, schedule, set)
+    }
 }
 impl FromBits for f64 {
     fn from_bits64(b: u64) -> Self {
@@ -86,6 +125,22 @@ impl FromBits for f64 {
     }
     fn fill(rng: &mut inputs::XorShift64, floating: bool, q: &mut [f64], v: &mut [f64], a: &mut [f64]) {
         inputs::fill_f64(rng, floating, q, v, a)
+    }
+    fn controller_state(
+        rng: &mut inputs::XorShift64,
+        floating: bool,
+        kind: usize,
+        q0: &[f64],
+        own: f64,
+        lo: f64,
+        hi: f64,
+        q: &mut [f64],
+        v: &mut [f64],
+    ) -> f64 {
+        inputs::controller_state_f64(rng, floating, kind, q0, own, lo, hi, q, v)
+    }
+    fn controller_fault(fault: usize, q: &mut [f64], v: &mut [f64], schedule: &mut f64, set: &mut u16) {
+        inputs::controller_fault_f64(fault, q, v, schedule, set)
     }
 }
 
@@ -135,23 +190,106 @@ fn compare<T: FromBits>(model: &Model, board: &Board) -> Result<Tally, String> {
     Ok(tally)
 }
 
+/// The board's `controller_*` lines against the engine-side law on the same
+/// inputs (made from the engine's entries, as the board makes them from its
+/// `controller::TABLE`, which equals them bit for bit).
+fn compare_controller<T: FromBits>(model: &Model, engine: &EngineController<T>, board: &Board, tally: &mut Tally) -> Result<BTreeMap<u64, usize>, String> {
+    let floating = model.nq == model.nv + 1;
+    let n_entries = engine.entries.len();
+    let calls = inputs::controller_calls(n_entries);
+    if board.controller != calls {
+        return Err(format!("board made {} controller calls, the designed table ({n_entries} entries) gives {calls}", board.controller));
+    }
+    let nu = engine.effort_limit.len();
+    let mut rng = inputs::XorShift64::new(inputs::CONTROLLER_SEED);
+    let mut statuses = BTreeMap::new();
+    for k in 0..calls {
+        let (e, kind, fault) = inputs::controller_case(k, n_entries);
+        let entry = &engine.entries[e];
+        let (mut lo, mut hi) = (entry.schedule, entry.schedule);
+        for x in engine.entries.iter().filter(|x| x.set == entry.set) {
+            if x.schedule < lo {
+                lo = x.schedule;
+            }
+            if x.schedule > hi {
+                hi = x.schedule;
+            }
+        }
+        let (mut q, mut v) = (vec![T::zero(); model.nq], vec![T::zero(); model.nv]);
+        let mut sched = T::controller_state(&mut rng, floating, kind, &entry.q0, entry.schedule, lo, hi, &mut q, &mut v);
+        let mut set = entry.set;
+        if let Some(f) = fault {
+            T::controller_fault(f, &mut q, &mut v, &mut sched, &mut set);
+        }
+        let mut tau = vec![T::zero(); nu];
+        let status: u64 = match engine.step(set, sched, &q, &v, &mut tau) {
+            Ok(Status::Ok) => 0,
+            Ok(Status::Saturated) => 1,
+            Ok(Status::SafeTorqueOffInput) => 2,
+            Ok(Status::SafeTorqueOffOutput) => 3,
+            Err(_) => 4,
+        };
+        let raw = |name: &str| -> Result<&Vec<u64>, String> {
+            board.lines.get(&(name.to_string(), k)).ok_or(format!("board output has no `{name} {k}` line"))
+        };
+        let line = |name: &str| -> Result<Vec<T>, String> { Ok(raw(name)?.iter().map(|x| T::from_bits64(*x)).collect()) };
+        tally.compare("controller inputs q", k, &line("controller_q")?, &q);
+        tally.compare("controller inputs v", k, &line("controller_v")?, &v);
+        tally.compare("controller inputs schedule", k, &line("controller_schedule")?, &[sched]);
+        // Set and status code, compared as exact small integers.
+        let got: Vec<f64> = raw("controller_status")?.iter().map(|&x| x as f64).collect();
+        tally.compare("controller set+status", k, &got, &[set as f64, status as f64]);
+        tally.compare("controller::step", k, &line("controller_step")?, &tau);
+        *statuses.entry(status).or_default() += 1;
+    }
+    Ok(statuses)
+}
+
+/// Everything, and the controller's status codes seen (0 Ok, 1 Saturated,
+/// 2/3 safe torque off on input/output, 4 error).
+fn compare_all<T: FromBits>(model: &Model, board: &Board, config: &Config) -> Result<(Tally, BTreeMap<u64, usize>), String> {
+    let mut tally = compare::<T>(model, board)?;
+    let mut statuses = BTreeMap::new();
+    if board.controller > 0 {
+        let designed = config
+            .design_controller(model)
+            .map_err(|e| e.to_string())?
+            .ok_or("the board ran a controller but the config has no [controller] table (pass the TOML config)")?;
+        let engine = EngineController::<T>::new(model, &designed.schedule);
+        statuses = compare_controller(model, &engine, board, &mut tally)?;
+    }
+    Ok((tally, statuses))
+}
+
 fn run(args: &[String]) -> Result<(), String> {
-    let [urdf, board_file] = args else {
-        return Err("usage: compare-board URDF BOARD.txt".into());
+    let [input, board_file] = args else {
+        return Err("usage: compare-board CONFIG.toml|URDF BOARD.txt".into());
     };
     let text = std::fs::read_to_string(board_file).map_err(|e| format!("{board_file}: {e}"))?;
     let board = parse(&text).map_err(|e| format!("{board_file}: {e}"))?;
-    let model = load(urdf, &LoadOptions::default()).map_err(|e| e.to_string())?;
+    let config = Config::from_input(std::path::Path::new(input)).map_err(|e| e.to_string())?;
+    let model = if input.ends_with(".toml") {
+        config.load_model().map_err(|e| e.to_string())?
+    } else {
+        load(input, &LoadOptions::default()).map_err(|e| e.to_string())?
+    };
     if (model.nq, model.nv) != (board.nq, board.nv) {
         return Err(format!("board nq/nv {}/{} but the model has {}/{}", board.nq, board.nv, model.nq, model.nv));
     }
-    let tally = match board.scalar.as_str() {
-        "f32" => compare::<f32>(&model, &board)?,
-        "f64" => compare::<f64>(&model, &board)?,
+    let (tally, statuses) = match board.scalar.as_str() {
+        "f32" => compare_all::<f32>(&model, &board, &config)?,
+        "f64" => compare_all::<f64>(&model, &board, &config)?,
         s => return Err(format!("unknown scalar {s}")),
     };
     println!("{board_file}: board vs engine, scalar {}, {} samples", board.scalar, board.samples);
     print!("{}", tally.report());
+    if board.controller > 0 {
+        let values = tally.counts.get("controller::step").map_or(0, |c| c.values);
+        println!(
+            "controller: {} calls, {values} torque values compared, statuses {:?} (0 Ok, 1 Saturated, 2 SafeTorqueOffInput, 3 SafeTorqueOffOutput, 4 Err)",
+            board.controller, statuses
+        );
+    }
     tally.check()
 }
 
