@@ -149,6 +149,8 @@ pub struct Generated {
     pub op_counts: Vec<(String, crate::emit::OpCounts)>,
     /// The designed controller, if the config has one.
     pub controller: Option<Controller>,
+    /// Warnings of generation (the model's loader warnings are in `model`).
+    pub warnings: Vec<String>,
 }
 
 /// A designed controller: the resolved config tables and the gain schedule.
@@ -374,6 +376,7 @@ impl Config {
         }
         let frames = self.frame_ids(&model)?;
         let controller = self.design_controller(&model)?;
+        let warnings = crate::control::schedule::effort_warnings(&model);
         let progs = programs::build(&model, self.scalar, &frames)?;
         let mut source = emit_module(&model, self.scalar, &frames, &progs)?;
         if let Some(c) = &controller {
@@ -388,6 +391,7 @@ impl Config {
             source,
             op_counts,
             controller,
+            warnings,
         })
     }
 

@@ -63,7 +63,7 @@ pub fn run(input: &Path, out: &Path, over: &Overrides) -> Result<(), Box<dyn std
     bar.finish_and_clear();
     drop(handle); // the spinner thread only sleeps; no need to wait for it
     let g = result?;
-    for w in &g.model.warnings {
+    for w in g.model.warnings.iter().chain(&g.warnings) {
         eprintln!("warning: {w}");
     }
     eprintln!(
@@ -91,9 +91,6 @@ pub fn run(input: &Path, out: &Path, over: &Overrides) -> Result<(), Box<dyn std
     }
     if let Some(c) = &g.controller {
         let s = &c.schedule;
-        for w in &s.warnings {
-            eprintln!("warning: {w}");
-        }
         eprintln!(
             "controller: {} entries over {} contact set(s), designed in {:.2} s (wall, {} threads); controller.json and heatmaps/ written",
             s.entries.len(),

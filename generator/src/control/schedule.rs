@@ -70,30 +70,37 @@ pub struct ScheduleError {
     pub reason: String,
 }
 
-/// Effort limits per actuated coordinate (`v` order after the base), and
-/// a warning per joint without a usable one.
+/// Effort limits per actuated coordinate (`v` order after the base; `0`:
+/// unlimited) and [`effort_warnings`].
 pub fn effort_limits(model: &Model) -> (Vec<f64>, Vec<String>) {
     let nu = model.nv.saturating_sub(6);
     let mut lim = vec![0.0; nu];
-    let mut warnings = Vec::new();
     for b in &model.bodies {
         if b.kind == JointKind::FreeFlyer || b.mimic.is_some() || b.idx_v < 6 {
             continue;
         }
-        let i = b.idx_v - 6;
-        match b.limits.effort {
-            Some(e) if e > 0.0 && e.is_finite() => lim[i] = e,
-            other => warnings.push(format!(
-                "joint \"{}\": effort limit {} — its torque is not saturated",
-                b.joint_name,
-                match other {
-                    Some(e) => format!("{e} ≤ 0 means unlimited"),
-                    None => "missing".into(),
-                }
-            )),
+        if let (Some(e), Some(slot)) = (b.limits.effort, lim.get_mut(b.idx_v - 6)) {
+            if e > 0.0 && e.is_finite() {
+                *slot = e;
+            }
         }
     }
-    (lim, warnings)
+    (lim, effort_warnings(model))
+}
+
+/// One warning per joint whose effort limit is missing or ≤ 0: such a
+/// joint's torque is not saturated (the limit means "unlimited").
+pub fn effort_warnings(model: &Model) -> Vec<String> {
+    model
+        .bodies
+        .iter()
+        .filter(|b| b.kind != JointKind::FreeFlyer && b.mimic.is_none())
+        .filter_map(|b| match b.limits.effort {
+            Some(e) if e > 0.0 && e.is_finite() => None,
+            Some(e) => Some(format!("joint \"{}\": effort limit {e} ≤ 0: unlimited, its torque is not saturated", b.joint_name)),
+            None => Some(format!("joint \"{}\": no effort limit: unlimited, its torque is not saturated", b.joint_name)),
+        })
+        .collect()
 }
 
 fn design_one(model: &Model, rc: &ResolvedController, index: usize) -> Result<ScheduleEntry, ScheduleError> {
@@ -155,6 +162,26 @@ mod tests {
     use super::*;
     use crate::control::spec::{resolve, ContactKind, ContactSetSpec, ContactSpec, ControllerSpec, PoseSpec};
     use crate::model::urdf::{load, LoadOptions};
+
+    #[test]
+    fn schedule_effort_limit_zero_or_missing_is_unlimited_with_a_warning() {
+        let urdf = r#"<robot name="arm"><link name="base"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+<link name="a"><inertial><origin xyz="0 0 -0.5"/><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+<link name="b"><inertial><origin xyz="0 0 -0.5"/><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+<link name="c"><inertial><origin xyz="0 0 -0.5"/><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+<joint name="j0" type="revolute"><parent link="base"/><child link="a"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="0" velocity="1"/></joint>
+<joint name="j1" type="continuous"><parent link="a"/><child link="b"/><origin xyz="0 0 -1"/><axis xyz="1 0 0"/></joint>
+<joint name="j2" type="revolute"><parent link="b"/><child link="c"/><origin xyz="0 0 -1"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="5" velocity="1"/></joint></robot>"#;
+        let path = std::env::temp_dir().join(format!("tauforge-effort-{}.urdf", std::process::id()));
+        std::fs::write(&path, urdf).unwrap();
+        let m = load(&path, &LoadOptions::default()).unwrap();
+        let w = effort_warnings(&m);
+        assert_eq!(w.len(), 2, "{w:?}");
+        assert!(w[0].contains("\"j0\"") && w[0].contains("≤ 0") && w[1].contains("\"j1\"") && w[1].contains("no effort limit"), "{w:?}");
+        let (lim, _) = effort_limits(&m);
+        assert_eq!(lim, vec![0.0, 0.0, 5.0]);
+        let _ = std::fs::remove_file(&path);
+    }
 
     #[test]
     fn schedule_humanoid38_two_sets_sorted() {

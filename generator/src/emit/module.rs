@@ -56,7 +56,9 @@ pub fn emit_module(
     let lower = limit_array(joints.iter().map(|b| b.limits.lower), quote!(Real::NEG_INFINITY), scalar);
     let upper = limit_array(joints.iter().map(|b| b.limits.upper), quote!(Real::INFINITY), scalar);
     let vel = limit_array(joints.iter().map(|b| b.limits.velocity), quote!(Real::INFINITY), scalar);
-    let eff = limit_array(joints.iter().map(|b| b.limits.effort), quote!(Real::INFINITY), scalar);
+    // An effort limit of zero or less means unlimited (double_pendulum.urdf
+    // of example-robot-data has effort="0"); generation warns about it.
+    let eff = limit_array(joints.iter().map(|b| b.limits.effort.filter(|e| *e > 0.0)), quote!(Real::INFINITY), scalar);
 
     let fnames: Vec<&str> = frames.iter().map(|&f| model.frames[f].name.as_str()).collect();
     let nf = fnames.len();
@@ -107,7 +109,7 @@ pub fn emit_module(
         pub const POSITION_UPPER: [Real; NJ] = #upper;
         /// Velocity limits (rad/s or m/s), `inf` where none, by joint.
         pub const VELOCITY_LIMIT: [Real; NJ] = #vel;
-        /// Effort limits (N·m or N), `inf` where none, by joint.
+        /// Effort limits (N·m or N), `inf` where none or ≤ 0 (unlimited), by joint.
         pub const EFFORT_LIMIT: [Real; NJ] = #eff;
         /// Names of the frames with a `frame_placement_*` function.
         pub const FRAME_NAMES: [&str; #nf] = [#(#fnames),*];
