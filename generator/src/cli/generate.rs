@@ -101,7 +101,7 @@ pub fn run(input: &Path, out: &Path, over: &Overrides) -> Result<(), Box<dyn std
         for e in &s.entries {
             let d = &e.design;
             eprintln!(
-                "  {:<16} [{}] s={:<6} rank {:>3}, Riccati residual {:.1e}, max Re λ {:.3}, fastest pole {:.1} rad/s, ρ(dt) {:.6}, cond(A) {:.1e} → {:.1e}, |τ0| {:.1} N·m, {:.2} s",
+                "  {:<16} [{}] s={:<6} rank {:>3}, Riccati residual {:.1e}, max Re λ {:.3}, fastest pole {:.1} rad/s, ρ(dt) {:.6}, cond(A) over nonzero σ {:.1e} → {:.1e} (projection), |τ0| {:.1} N·m, {:.2} s",
                 e.pose,
                 s.sets[e.set],
                 e.schedule,
@@ -110,8 +110,8 @@ pub fn run(input: &Path, out: &Path, over: &Overrides) -> Result<(), Box<dyn std
                 d.closed_loop_max_real,
                 d.fastest_pole,
                 d.sampled_spectral_radius.unwrap_or(f64::NAN),
-                d.cond_a_unprojected.0,
-                d.cond_a_projected.0,
+                d.cond_a_unprojected.1,
+                d.cond_a_projected.1,
                 e.tau0.iter().fold(0.0f64, |m, x| m.max(x.abs())),
                 e.seconds
             );
