@@ -6,7 +6,9 @@
 //! - [`engine`]: the reference dynamics algorithms (RNEA, CRBA, CoM,
 //!   centroidal momentum, Jacobians, contact-constrained dynamics), generic
 //!   over [`tauforge_runtime::Scalar`] so that `f32`, `f64` and the symbolic
-//!   tracer run the very same code.
+//!   tracer run the very same code;
+//! - [`reduce`]: automatic model reduction (Yamane 2012): `k`-DoF models
+//!   from the constrained inverse inertia `Φ₀`, their stiffness and LQR.
 //!
 //! ```no_run
 //! use tauforge::model::urdf::{load, LoadOptions};
@@ -28,6 +30,7 @@ pub mod control;
 pub mod emit;
 pub mod engine;
 pub mod model;
+pub mod reduce;
 pub mod trace;
 pub mod verify;
 
