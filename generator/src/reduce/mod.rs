@@ -22,8 +22,10 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod reduction;
+pub mod stiffness;
 
 pub use reduction::{reduce, Reduction};
+pub use stiffness::{fit_stiffness, PoseSampling, StiffnessFit, StiffnessOptions};
 
 use crate::control::linearize::LinearizeError;
 use crate::control::ControlError;
