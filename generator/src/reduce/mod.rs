@@ -21,9 +21,11 @@
 // Checks are written as `!(x < tol)` on purpose: a NaN must fail them.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod reduced_lqr;
 pub mod reduction;
 pub mod stiffness;
 
+pub use reduced_lqr::{design_reduced, ReducedController, ReducedLqrOptions, TorqueMap};
 pub use reduction::{reduce, Reduction};
 pub use stiffness::{fit_stiffness, PoseSampling, StiffnessFit, StiffnessOptions};
 
