@@ -21,6 +21,7 @@
 // Checks are written as `!(x < tol)` on purpose: a NaN must fail them.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod figures;
 pub mod reduced_lqr;
 pub mod reduction;
 pub mod stiffness;
