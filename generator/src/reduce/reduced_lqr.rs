@@ -467,6 +467,21 @@ mod tests {
                 "k = {k}: the reduced controller does not stabilize the full model (ρ = {rho})"
             );
         }
+        // A non-uniform weight W: still Bᵤ·T = I, and T·u is the W-weighted
+        // minimum: W·T·u ∈ range(Bᵤᵀ), i.e. N-orthogonal (NᵀW T u = 0).
+        let red = reduce(&model, &q0, &lin, 5).unwrap();
+        let w: Vec<f64> = (0..red.nu).map(|j| 1.0 + j as f64).collect();
+        let tm = torque_map(&red, &w).unwrap();
+        let bu = &red.input_map;
+        assert!((bu * &tm.t - DMatrix::identity(5, 5)).amax() < 1e-10);
+        let u = pseudo_random(5, 11);
+        let wt = DMatrix::from_diagonal(&tm.weight) * (&tm.t * &u);
+        let kkt = (tm.null.transpose() * &wt).amax() / wt.amax();
+        assert!(kkt < 1e-10, "{kkt:e}");
+        assert!(torque_map(&red, &[1.0; 3]).is_err());
+        let mut neg = w.clone();
+        neg[0] = -1.0;
+        assert!(torque_map(&red, &neg).is_err());
         // Bad input.
         let bad = ReducedLqrOptions {
             r: 0.0,
@@ -521,5 +536,22 @@ mod tests {
         assert!(inv < 1e-5, "{inv:e}");
         assert!(bdiff < 1e-10, "{bdiff:e}");
         assert!((red.ke_share - 1.0).abs() < 1e-12);
+        // With every mode kept, the pure reduced controller (no joint
+        // term) sees and acts on all constraint-consistent modes and
+        // stabilizes the full model by itself.
+        let full = design_lqr(&model, &q0, &contacts, &DesignOptions::default()).unwrap();
+        let opts = ReducedLqrOptions {
+            k: l,
+            joint_pd: None,
+            ..Default::default()
+        };
+        let c = design_reduced_from(&model, &q0, &contacts, &tau0, &lin, &opts).unwrap();
+        let rho = c.full_spectral_radius(&full.realization, 1e-3).unwrap();
+        println!(
+            "k = l = {l}, pure reduced controller on the full model: ρ = {rho:.9} \
+             (full-body LQR: {:?})",
+            full.sampled_spectral_radius
+        );
+        assert!(rho < 1.0, "{rho}");
     }
 }
