@@ -48,13 +48,20 @@ use nalgebra::{DMatrix, DVector};
 /// modes outside `span(Ū)`, so for `k = 2` and `k = 5` it leaves the full
 /// loop unstable (`ρ ≈ 1.026 = e^{25.9·dt}` at 1 ms, printed by the
 /// `reduced_lqr` tests) — the lecture's "2 DOF models don't work … due to
-/// unmodeled dynamics". The lecture's controller adds a desired-joint-
+/// unmodeled dynamics". Scanned without the joint term: `k = 2…6, 8, 10…14` give
+/// `ρ ≈ 1.024–1.026`, `k = 15, 16` give `1.0006`, `1.00003`, and
+/// `k = 18…25` give `ρ = 1` to six digits (the last, lightest modes have
+/// zero gravity stiffness and stay undamped double integrators); only
+/// `k = l = 26` is stable by itself (`ρ ≈ 0.99687`, tested).
+/// The lecture's controller adds a desired-joint-
 /// trajectory term; here it is a joint PD toward `θ₀` filtered by `N`, so
 /// `u` is reproduced exactly. `k_p = 200` is above the largest negative
 /// modal stiffness (200); `k_d` is bounded by the lightest link at 1 kHz
 /// (`σ_max(Φ₀)·k_d·dt ≲ 2`, `σ_max ≈ 2.4e3`). Picked from a coarse scan
-/// `k_p ∈ {100, 150, 200, 300}`, `k_d ∈ {0.2, 0.5, 0.8}` on humanoid38
-/// (`k_p = 100` is unstable for `k = 2`); it is not tuned further.
+/// of `(k_p, k_d)` in `{50, 100, 150, 200, 300, 500} × {0.2, 0.5, 0.8, 1}`
+/// on humanoid38 at 1 ms (`k_p ≤ 100` is unstable for `k = 2`,
+/// `(500, 1)` gives `ρ ≈ 1.5` when sampled); it is not tuned further, and
+/// the loop is slow (`ρ ≈ 0.99982` for `k = 2`, `0.99909` for `k = 5`).
 pub const DEFAULT_JOINT_PD: (f64, f64) = (200.0, 0.8);
 
 /// Options of [`design_reduced`].
