@@ -16,14 +16,15 @@
 //! and in the crate: `mod robot { include!(concat!(env!("OUT_DIR"), "/humanoid38.rs")); }`
 //! (the crate needs `libm = "0.2"`).
 
-use crate::emit::krate::{cargo_toml, controller_rs, equivalence_rs, lib_rs, CrateSpec};
+use crate::emit::krate::{cargo_toml, controller_rs, equivalence_rs, lib_rs, reduced_rs, CrateSpec};
 use crate::emit::{module::emit_module, programs, ScalarType};
 use crate::model::urdf::{load, LoadOptions};
 use crate::model::{FrameKind, Model};
 use crate::control::schedule::{design_schedule, GainSchedule};
-use crate::control::spec::{resolve, ContactSetSpec, ContactSpec, ControllerSpec, PoseSpec, ResolvedController};
+use crate::control::spec::{resolve_with_reduced, ContactSetSpec, ContactSpec, ControllerSpec, PoseSpec, ReducedSpec, ResolvedController};
+use crate::reduce::design::{design_reduced_set, ReducedDesign};
 use crate::control::heatmap::write_png;
-use crate::control::report::controller_json;
+use crate::control::report::controller_json_with_reduced;
 use crate::emit::controller::emit_controller;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -79,6 +80,9 @@ pub struct Config {
     /// The whole-body controller (`[controller]`); none: dynamics only.
     #[serde(default)]
     pub controller: Option<ControllerSpec>,
+    /// Reduced-model controllers (`[[reduced]]`, Yamane 2012).
+    #[serde(default)]
+    pub reduced: Vec<ReducedSpec>,
     /// Where `compile()` writes (default: `$OUT_DIR`).
     #[serde(skip)]
     pub out_dir: Option<PathBuf>,
@@ -160,6 +164,8 @@ pub struct Controller {
     pub resolved: ResolvedController,
     /// The designed table.
     pub schedule: GainSchedule,
+    /// The reduced-model controllers, in config order.
+    pub reduced: Vec<ReducedDesign>,
 }
 
 /// Expands `${VAR}` in a config path (e.g. `${EXAMPLE_ROBOT_DATA}/talos_data/…`
@@ -199,6 +205,7 @@ impl Config {
             contact_sets: Vec::new(),
             poses: Vec::new(),
             controller: None,
+            reduced: Vec::new(),
             out_dir: None,
             source: None,
         }
@@ -346,19 +353,22 @@ impl Config {
     /// Resolves and designs the controller, if the config has one.
     pub fn design_controller(&self, model: &Model) -> Result<Option<Controller>, GenerateError> {
         let Some(spec) = &self.controller else {
-            if !self.poses.is_empty() || !self.contact_sets.is_empty() {
+            if !self.poses.is_empty() || !self.contact_sets.is_empty() || !self.reduced.is_empty() {
                 return Err(GenerateError::Config {
                     file: self.config_file(),
-                    reason: "[[poses]] or [[contact_sets]] given without a [controller] table".into(),
+                    reason: "[[poses]], [[contact_sets]] or [[reduced]] given without a [controller] table".into(),
                 });
             }
             return Ok(None);
         };
         let file = self.config_file();
-        let resolved = resolve(model, spec, &self.contacts, &self.contact_sets, &self.poses)
+        let resolved = resolve_with_reduced(model, spec, &self.contacts, &self.contact_sets, &self.poses, &self.reduced)
             .map_err(|e| GenerateError::Config { file: file.clone(), reason: e.to_string() })?;
-        let schedule = design_schedule(model, &resolved).map_err(|e| GenerateError::Config { file, reason: e.to_string() })?;
-        Ok(Some(Controller { resolved, schedule }))
+        let schedule =
+            design_schedule(model, &resolved).map_err(|e| GenerateError::Config { file: file.clone(), reason: e.to_string() })?;
+        let reduced =
+            design_reduced_set(model, &resolved, &schedule).map_err(|e| GenerateError::Config { file, reason: e })?;
+        Ok(Some(Controller { resolved, schedule, reduced }))
     }
 
     /// Generates the module in memory.
@@ -382,6 +392,12 @@ impl Config {
         if let Some(c) = &controller {
             source.push('\n');
             source.push_str(&emit_controller(&model, self.scalar, &c.schedule)?);
+            if !c.reduced.is_empty() {
+                let designs: Vec<_> =
+                    c.reduced.iter().zip(&c.resolved.reduced).map(|(d, r)| (d.clone(), r.options.joint_pd)).collect();
+                source.push('\n');
+                source.push_str(&crate::emit::reduced::emit_reduced(&model, self.scalar, &designs, &c.schedule.effort_limit)?);
+            }
         }
         let op_counts = progs.iter().map(|(p, _)| (p.name.clone(), p.op_counts())).collect();
         Ok(Generated {
@@ -457,7 +473,17 @@ impl Config {
         write_file_if_changed(&dir.join("tests/equivalence.rs"), &equivalence_rs(&spec)?)?;
         if let Some(c) = &g.controller {
             write_file_if_changed(&dir.join("tests/controller.rs"), &controller_rs(&spec)?)?;
-            let json = controller_json(&g.model, &c.resolved, &c.schedule, &urdf);
+            if !c.reduced.is_empty() {
+                write_file_if_changed(&dir.join("tests/reduced.rs"), &reduced_rs(&spec)?)?;
+            }
+            for d in &c.reduced {
+                // The first five modes θ₀ ± α·Ū_i, front and side views.
+                let set = c.schedule.entries.iter().find(|e| e.pose == d.pose).map(|e| e.set).unwrap_or(0);
+                let contacts = c.schedule.set_contacts.get(set).cloned().unwrap_or_default();
+                crate::reduce::figures::write_mode_pngs(&dir.join("modes").join(&d.name), &g.model, &d.controller.reduction, &contacts, 5, 0.3)
+                    .map_err(|e| GenerateError::Config { file: self.config_file(), reason: format!("reduced \"{}\": {e}", d.name) })?;
+            }
+            let json = controller_json_with_reduced(&g.model, &c.resolved, &c.schedule, &c.reduced, &urdf);
             let text = serde_json::to_string_pretty(&json)
                 .map_err(|e| GenerateError::Config { file: self.config_file(), reason: format!("controller.json: {e}") })?;
             write_file_if_changed(&dir.join("controller.json"), &(text + "\n"))?;

@@ -104,6 +104,7 @@ mod difference;
 mod law;
 mod lookup;
 mod real;
+mod reduced;
 #[cfg(test)]
 mod test_rng;
 
@@ -111,6 +112,7 @@ pub use difference::{difference, exp_quat, integrate_chart, log_quat};
 pub use law::{law, saturate, step, Controller};
 pub use lookup::{check_table, lookup, Bracket, GainEntry};
 pub use real::Real;
+pub use reduced::ReducedGains;
 
 /// How one joint's coordinates sit in `q` and `v`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

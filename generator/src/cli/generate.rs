@@ -135,6 +135,37 @@ pub fn run(input: &Path, out: &Path, over: &Overrides) -> Result<(), Box<dyn std
                 );
             }
         }
+        let nu = g.model.nv - 6;
+        // Multiply-adds of the full LQR tick past the chart: K·x (NU × 2NV), τ₀ −.
+        let full_ops = 2 * nu * 2 * g.model.nv + nu;
+        for (d, r) in c.reduced.iter().zip(&c.resolved.reduced) {
+            let red = &d.controller.reduction;
+            let e = tauforge_runtime_gains(&g.model, d, r, &s.effort_limit);
+            eprintln!(
+                "reduced {:<8} k = {} about \"{}\": kinetic-energy share {:.4}, 1/σ of the kept modes {:?}, Ĝ fit residual {:.1e} ({} poses, settled after {:?}), ρ of the full robot {:.6} (full LQR {}), {} ops/tick vs {} for the full LQR tick",
+                d.name,
+                red.k,
+                d.pose,
+                red.ke_share,
+                red.m_hat.diagonal().iter().map(|x| format!("{x:.3}")).collect::<Vec<_>>(),
+                d.controller.stiffness.residual_rel,
+                d.controller.stiffness.poses,
+                d.controller.stiffness.settled_after,
+                d.full_spectral_radius,
+                d.full_lqr_spectral_radius.map(|x| format!("{x:.6}")).unwrap_or_else(|| "-".into()),
+                e,
+                full_ops
+            );
+        }
     }
     Ok(())
+}
+
+fn tauforge_runtime_gains(
+    model: &crate::model::Model,
+    d: &crate::reduce::design::ReducedDesign,
+    r: &crate::control::spec::ResolvedReduced,
+    effort: &[f64],
+) -> usize {
+    crate::reduce::law::EngineReduced::<f64>::new(model, &d.controller, r.options.joint_pd, effort).gains().ops_per_tick()
 }

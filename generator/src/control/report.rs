@@ -38,6 +38,53 @@ pub fn conventions() -> Value {
 
 /// Builds `controller.json`'s content.
 pub fn controller_json(model: &Model, rc: &ResolvedController, s: &GainSchedule, urdf: &str) -> Value {
+    controller_json_with_reduced(model, rc, s, &[], urdf)
+}
+
+/// [`controller_json`] with the reduced controllers (`reduced`: per
+/// controller Ū, M̂, Ĝ, K̂, T, the singular values of Φ₀, the kinetic-energy
+/// share, the Ĝ fit residual and ρ of the full robot under it).
+pub fn controller_json_with_reduced(
+    model: &Model,
+    rc: &ResolvedController,
+    s: &GainSchedule,
+    reduced: &[crate::reduce::design::ReducedDesign],
+    urdf: &str,
+) -> Value {
+    let reduced: Vec<Value> = reduced
+        .iter()
+        .map(|d| {
+            let c = &d.controller;
+            let r = &c.reduction;
+            json!({
+                "name": d.name,
+                "pose": d.pose,
+                "k": r.k,
+                "sigma": r.sigma,
+                "rank": r.rank,
+                "kinetic_energy_share": r.ke_share,
+                "U_bar": mat(&r.u_bar),
+                "M_hat": mat(&r.m_hat),
+                "G_hat": mat(&c.stiffness.g_hat),
+                "G_hat_fit_residual_rel": c.stiffness.residual_rel,
+                "G_hat_fit_poses": c.stiffness.poses,
+                "G_hat_settled_after": c.stiffness.settled_after,
+                "K_hat": mat(&c.k_hat),
+                "T": mat(&c.torque_map.t),
+                "K_full": mat(&c.k_full),
+                "full_spectral_radius": d.full_spectral_radius,
+                "riccati_residual_rel": c.riccati_residual,
+            })
+        })
+        .collect();
+    let mut v = controller_json_base(model, rc, s, urdf);
+    if let Some(o) = v.as_object_mut() {
+        o.insert("reduced".into(), Value::Array(reduced));
+    }
+    v
+}
+
+fn controller_json_base(model: &Model, rc: &ResolvedController, s: &GainSchedule, urdf: &str) -> Value {
     let joints: Vec<&str> = model
         .bodies
         .iter()

@@ -131,6 +131,42 @@ pub struct ControllerSpec {
     pub q_reg_vel: Option<f64>,
 }
 
+/// `[[reduced]]`: a reduced-model controller (Yamane 2012) about one pose.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReducedSpec {
+    /// Name; the crate gets `reduced::NAME` (a type with `step`).
+    pub name: String,
+    /// The `[[poses]]` entry it is designed about (its contact set held).
+    pub pose: String,
+    /// Reduced DoF k (1 ≤ k ≤ rank Φ₀).
+    pub k: usize,
+    /// Weight on the reduced positions (default 100, the lecture's).
+    #[serde(default)]
+    pub q1: Option<f64>,
+    /// Weight on the reduced velocities (default 1e-3).
+    #[serde(default)]
+    pub q2: Option<f64>,
+    /// Weight on the reduced inputs (default 1e-2).
+    #[serde(default)]
+    pub r: Option<f64>,
+    /// `[k_p, k_d]` of the joint-space term toward the nominal pose in the
+    /// torque map's null space (default `[200, 0.8]`; `[0, 0]`: none).
+    #[serde(default)]
+    pub joint_pd: Option<[f64; 2]>,
+}
+
+/// A reduced controller resolved against the model.
+#[derive(Clone, Debug)]
+pub struct ResolvedReduced {
+    /// Its name.
+    pub name: String,
+    /// Index into [`ResolvedController::poses`].
+    pub pose: usize,
+    /// Design options (`dt`, `epsilon` from `[controller]`).
+    pub options: crate::reduce::ReducedLqrOptions,
+}
+
 /// A contact resolved against the model.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ResolvedContact {
@@ -168,6 +204,8 @@ pub struct ResolvedController {
     pub options: DesignOptions,
     /// The controller section as written.
     pub spec: ControllerSpec,
+    /// Reduced-model controllers.
+    pub reduced: Vec<ResolvedReduced>,
 }
 
 /// Why the controller part of a config is wrong: `element` names the table
@@ -200,6 +238,18 @@ pub fn resolve(
     contacts: &[ContactSpec],
     sets: &[ContactSetSpec],
     poses: &[PoseSpec],
+) -> Result<ResolvedController, SpecError> {
+    resolve_with_reduced(model, controller, contacts, sets, poses, &[])
+}
+
+/// [`resolve`] with `[[reduced]]` controllers.
+pub fn resolve_with_reduced(
+    model: &Model,
+    controller: &ControllerSpec,
+    contacts: &[ContactSpec],
+    sets: &[ContactSetSpec],
+    poses: &[PoseSpec],
+    reduced: &[ReducedSpec],
 ) -> Result<ResolvedController, SpecError> {
     if poses.is_empty() {
         return Err(err("poses", "a [controller] needs at least one [[poses]] entry"));
@@ -344,7 +394,47 @@ pub fn resolve(
     };
     options.epsilon = positive(el, "epsilon", controller.epsilon, options.epsilon)?;
     options.dt = Some(positive(el, "dt", controller.dt, options.dt.unwrap_or(1e-3))?);
-    Ok(ResolvedController { contacts: rc, sets: rs, poses: rp, options, spec: controller.clone() })
+    let mut rr: Vec<ResolvedReduced> = Vec::new();
+    for (i, r) in reduced.iter().enumerate() {
+        let el = format!("reduced[{i}] \"{}\"", r.name);
+        if rr.iter().any(|x| x.name == r.name) {
+            return Err(err(el, "duplicate reduced controller name"));
+        }
+        if r.name.is_empty() || !r.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') || r.name.starts_with(|c: char| c.is_ascii_digit()) {
+            return Err(err(el, "name must be an identifier: ASCII letters, digits and '_', not starting with a digit"));
+        }
+        let pose = rp
+            .iter()
+            .position(|p| p.name == r.pose)
+            .ok_or_else(|| err(&el, format!("no [[poses]] entry named \"{}\"", r.pose)))?;
+        if r.k == 0 {
+            return Err(err(el, "k must be at least 1"));
+        }
+        let d = crate::reduce::ReducedLqrOptions::default();
+        let joint_pd = match r.joint_pd {
+            None => d.joint_pd,
+            Some([kp, kd]) if kp == 0.0 && kd == 0.0 => None,
+            Some([kp, kd]) if kp >= 0.0 && kd >= 0.0 && kp.is_finite() && kd.is_finite() => Some((kp, kd)),
+            Some(pd) => return Err(err(el, format!("joint_pd = {pd:?} must be finite and ≥ 0"))),
+        };
+        let method = match controller.design {
+            DesignKind::Continuous => SampledDesign::ContinuousChecked,
+            DesignKind::Discrete => SampledDesign::Dare,
+        };
+        let options = crate::reduce::ReducedLqrOptions {
+            k: r.k,
+            q1: positive(&el, "q1", r.q1, d.q1)?,
+            q2: positive(&el, "q2", r.q2, d.q2)?,
+            r: positive(&el, "r", r.r, d.r)?,
+            dt: options.dt,
+            method,
+            joint_pd,
+            epsilon: options.epsilon,
+            ..d
+        };
+        rr.push(ResolvedReduced { name: r.name.clone(), pose, options });
+    }
+    Ok(ResolvedController { contacts: rc, sets: rs, poses: rp, options, spec: controller.clone(), reduced: rr })
 }
 
 #[cfg(test)]

@@ -18,7 +18,7 @@ use tauforge_runtime::control::Coord;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
-fn lit(x: f64, scalar: ScalarType) -> Result<TokenStream, EmitError> {
+pub(crate) fn lit(x: f64, scalar: ScalarType) -> Result<TokenStream, EmitError> {
     if !x.is_finite() {
         return Err(EmitError::Syntax(format!("non-finite controller constant {x}")));
     }
@@ -36,7 +36,7 @@ fn lit(x: f64, scalar: ScalarType) -> Result<TokenStream, EmitError> {
     Ok(if x.is_sign_negative() { quote!(-#l) } else { quote!(#l) })
 }
 
-fn array(xs: impl IntoIterator<Item = f64>, scalar: ScalarType) -> Result<TokenStream, EmitError> {
+pub(crate) fn array(xs: impl IntoIterator<Item = f64>, scalar: ScalarType) -> Result<TokenStream, EmitError> {
     let items = xs.into_iter().map(|x| lit(x, scalar)).collect::<Result<Vec<_>, _>>()?;
     Ok(quote!([#(#items),*]))
 }

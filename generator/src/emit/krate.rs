@@ -17,6 +17,7 @@ const LIB_TEMPLATE: &str = include_str!("../../../templates/src/lib.rs");
 /// The equivalence test (`templates/tests/equivalence.rs`).
 const TEST_TEMPLATE: &str = include_str!("../../../templates/tests/equivalence.rs");
 const CONTROLLER_TEST_TEMPLATE: &str = include_str!("../../../templates/tests/controller.rs");
+const REDUCED_TEST_TEMPLATE: &str = include_str!("../../../templates/tests/reduced.rs");
 
 /// What goes into one emitted crate besides the module.
 #[derive(Clone, Debug)]
@@ -131,6 +132,11 @@ pub fn equivalence_rs(spec: &CrateSpec) -> Result<String, CrateError> {
 /// The emitted `tests/controller.rs` (crates with a controller).
 pub fn controller_rs(spec: &CrateSpec) -> Result<String, CrateError> {
     test_rs(spec, "tests/controller.rs", CONTROLLER_TEST_TEMPLATE)
+}
+
+/// The emitted `tests/reduced.rs` (crates with reduced controllers).
+pub fn reduced_rs(spec: &CrateSpec) -> Result<String, CrateError> {
+    test_rs(spec, "tests/reduced.rs", REDUCED_TEST_TEMPLATE)
 }
 
 fn test_rs(spec: &CrateSpec, name: &'static str, template: &str) -> Result<String, CrateError> {

@@ -8,6 +8,7 @@
 //!   in `templates/`.
 
 pub mod controller;
+pub mod reduced;
 pub mod ir;
 pub mod krate;
 pub mod module;

@@ -21,7 +21,9 @@
 // Checks are written as `!(x < tol)` on purpose: a NaN must fail them.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod design;
 pub mod figures;
+pub mod law;
 pub mod reduced_lqr;
 pub mod reduction;
 pub mod stiffness;
