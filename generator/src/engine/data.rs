@@ -3,7 +3,7 @@
 //! nothing.
 
 use super::joint::JointT;
-use super::spatial::{Force, Inertia, Motion, Se3, V3};
+use super::spatial::{ComInertia, Force, Inertia, Motion, Se3, V3};
 use crate::model::{Model, Pose};
 use tauforge_runtime::Scalar;
 
@@ -21,6 +21,8 @@ pub struct Data<T> {
     /// product with it is skipped (a model constant, not a value test).
     pub(crate) placement_rot_identity: Vec<bool>,
     pub(crate) inertias: Vec<Inertia<T>>,
+    /// The same inertias in centre-of-mass form (RNEA body forces).
+    pub(crate) com_inertias: Vec<ComInertia<T>>,
     pub(crate) frame_placements: Vec<Se3<T>>,
     pub(crate) gravity: V3<T>,
     /// (multiplier, offset) of coupled mimic joints.
@@ -79,6 +81,7 @@ impl<T: Scalar> Data<T> {
             placements: model.bodies.iter().map(|b| Se3::from_pose(&b.placement)).collect(),
             placement_rot_identity: model.bodies.iter().map(|b| is_identity(&b.placement)).collect(),
             inertias: model.bodies.iter().map(|b| Inertia::from_body(&b.inertia)).collect(),
+            com_inertias: model.bodies.iter().map(|b| ComInertia::from_body(&b.inertia)).collect(),
             frame_placements: model.frames.iter().map(|f| Se3::from_pose(&f.placement)).collect(),
             gravity: model.gravity.map(T::from_f64),
             mimic,

@@ -85,8 +85,8 @@ fn rnea_impl<'d, T: Scalar>(
         };
         data.v[i] = vi;
         data.a[i] = ai;
-        let inertia = &data.inertias[i];
-        let mut fi = inertia.mul_motion(&ai).add(&vi.cross_force(&inertia.mul_motion(&vi)));
+        // f_i = I_i a_i + v_i ×* I_i v_i, in centre-of-mass form.
+        let mut fi = data.com_inertias[i].body_force(&vi, &ai);
         if let Some(fx) = fext {
             fi = fi.sub(&fx[i]);
         }

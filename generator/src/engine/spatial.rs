@@ -338,6 +338,51 @@ impl<T: Scalar> Inertia<T> {
     }
 }
 
+/// A body inertia in centre-of-mass form, (m, c, I_c), for the RNEA body
+/// force: the same inertia as [`Inertia`], parametrised so that
+/// `I·a + v ×* (I·v)` costs fewer operations (Newton–Euler about the CoM).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ComInertia<T> {
+    /// Mass.
+    pub m: T,
+    /// Centre of mass in the body frame (zero for a massless body).
+    pub c: V3<T>,
+    /// First mass moment m·c (as in [`Inertia`]).
+    pub h: V3<T>,
+    /// Rotational inertia about the centre of mass, body axes (I_o for a
+    /// massless body, whose h is zero).
+    pub ic: Sym3<T>,
+}
+
+impl<T: Scalar> ComInertia<T> {
+    /// Casts an `f64` body inertia (c and I_c computed in `f64` first):
+    /// part of the single documented cast point.
+    pub fn from_body(b: &BodyInertia) -> Self {
+        let cst = |x: f64| T::from_f64(x);
+        let c = b.com().unwrap_or([0.0; 3]);
+        let i = b.inertia_com();
+        ComInertia {
+            m: cst(b.mass),
+            c: c.map(cst),
+            h: b.h.map(cst),
+            ic: [cst(i[0][0]), cst(i[0][1]), cst(i[0][2]), cst(i[1][1]), cst(i[1][2]), cst(i[2][2])],
+        }
+    }
+    /// The body force `I·a + v ×* (I·v)` about the frame origin:
+    /// f = m·(a + α × c + ω × (v + ω × c)) (m times the CoM's classical
+    /// acceleration), n = I_c α + ω × I_c ω + h × (f / m), h = m·c.
+    #[inline(always)]
+    pub fn body_force(&self, v: &Motion<T>, a: &Motion<T>) -> Force<T> {
+        let w = &v.ang;
+        let vc = add3(&v.lin, &cross(w, &self.c));
+        let acc = add3(&add3(&a.lin, &cross(&a.ang, &self.c)), &cross(w, &vc));
+        let lin = scale3(self.m, &acc);
+        let nc = add3(&sym_mul(&self.ic, &a.ang), &cross(w, &sym_mul(&self.ic, w)));
+        let ang = add3(&nc, &cross(&self.h, &acc));
+        Force { lin, ang }
+    }
+}
+
 /// Rotation matrix of a unit quaternion (x, y, z, w), Eigen's formula.
 #[inline(always)]
 pub fn quat_to_rot<T: Scalar>(x: T, y: T, z: T, w: T) -> M3<T> {
@@ -403,6 +448,26 @@ mod tests {
         for k in 0..3 {
             assert!((lhs.lin[k] - rhs.lin[k]).abs() < 1e-13, "{lhs:?} {rhs:?}");
             assert!((lhs.ang[k] - rhs.ang[k]).abs() < 1e-13, "{lhs:?} {rhs:?}");
+        }
+    }
+
+    #[test]
+    fn spatial_com_inertia_body_force_matches_spatial_form() {
+        let b = BodyInertia::from_urdf_inertial(
+            2.5,
+            [0.12, -0.04, 0.08],
+            [0.3, -0.2, 0.1],
+            &[[0.4, 0.01, -0.02], [0.01, 0.5, 0.03], [-0.02, 0.03, 0.35]],
+        );
+        let i = Inertia::<f64>::from_body(&b);
+        let ci = ComInertia::<f64>::from_body(&b);
+        let v = Motion { lin: [0.2, -1.0, 0.4], ang: [1.5, 0.3, -0.7] };
+        let a = Motion { lin: [-0.6, 0.9, 9.81], ang: [0.8, -1.2, 0.25] };
+        let expect = i.mul_motion(&a).add(&v.cross_force(&i.mul_motion(&v)));
+        let got = ci.body_force(&v, &a);
+        for k in 0..3 {
+            assert!((got.lin[k] - expect.lin[k]).abs() < 1e-13, "{got:?} {expect:?}");
+            assert!((got.ang[k] - expect.ang[k]).abs() < 1e-13, "{got:?} {expect:?}");
         }
     }
 

@@ -54,7 +54,7 @@ pub mod frame {
 /// # Outputs
 /// - `tau`: joint torques (dim NV); for a floating base τ[0..6] is the base wrench [force; moment] in the base frame
 ///
-/// Total ops: 5 (add 1, mul 3, div 0, neg 0, sqrt 0, trig 1).
+/// Total ops: 7 (add 2, mul 4, div 0, neg 0, sqrt 0, trig 1).
 #[allow(clippy::all, clippy::pedantic, unused_parens, unused_variables)]
 pub fn inverse_dynamics(
     q: &[Real; NQ],
@@ -65,13 +65,15 @@ pub fn inverse_dynamics(
     let _ = v;
     let [x0] = *q;
     let [x1] = *a;
-    let [x5, x6, x7, x8, x9]: [Real; 5];
+    let [x5, x6, x7, x8, x9, x10, x11]: [Real; 7];
     x5 = libm::sin(x0);
     x6 = (-9.81) * x5;
-    x7 = x1 * 0.251;
-    x8 = (-0.5) * x6;
-    x9 = x7 + x8;
-    *tau = [x9];
+    x7 = x1 * (-0.5);
+    x8 = x6 + x7;
+    x9 = x1 * 0.0010000000000000009;
+    x10 = (-0.5) * x8;
+    x11 = x9 + x10;
+    *tau = [x11];
 }
 /// Nonlinear effects C(q, v)·v + g(q) (RNEA with a = 0).
 ///
