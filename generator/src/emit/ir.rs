@@ -32,6 +32,18 @@ pub enum Op {
     Cos(usize),
 }
 
+impl Op {
+    /// The operands, in order (none for inputs and constants).
+    pub fn operands(&self) -> impl Iterator<Item = usize> {
+        let (a, b) = match *self {
+            Op::Input { .. } | Op::Const(_) => (None, None),
+            Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) => (Some(a), Some(b)),
+            Op::Neg(a) | Op::Sqrt(a) | Op::Sin(a) | Op::Cos(a) => (Some(a), None),
+        };
+        a.into_iter().chain(b)
+    }
+}
+
 /// Shape of one output argument.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Shape {

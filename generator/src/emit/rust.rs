@@ -144,7 +144,8 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
         quote!(let [#(#c),*]: [Real; #n];)
     });
     let mut stmts = Vec::with_capacity(p.nodes.len());
-    for (i, op) in p.nodes.iter().enumerate() {
+    for i in call_first_order(p) {
+        let op = &p.nodes[i];
         let x = var(i);
         let o = |j: usize| operand(p, j, scalar);
         let e = match *op {
@@ -214,6 +215,33 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
             #(#writes)*
         }
     })
+}
+
+/// The order the statements are written in: every library call (sin, cos)
+/// and what it depends on first, then the rest, each part in program
+/// order. Still a topological order, and only the order of independent
+/// statements changes, so every value is the same to the bit. Why: a call
+/// clobbers every vector register (all are caller-saved on x86-64 and
+/// AArch64), so a call in the middle of the arithmetic makes the compiler
+/// spill and reload everything live across it; before the arithmetic
+/// starts, almost nothing is.
+fn call_first_order(p: &Program) -> Vec<usize> {
+    let n = p.nodes.len();
+    let mut first = vec![false; n];
+    for i in (0..n).rev() {
+        let op = p.nodes[i];
+        if matches!(op, Op::Sin(_) | Op::Cos(_)) {
+            first[i] = true;
+        }
+        if first[i] {
+            for a in op.operands() {
+                first[a] = true;
+            }
+        }
+    }
+    let (mut order, rest): (Vec<usize>, Vec<usize>) = (0..n).partition(|&i| first[i]);
+    order.extend(rest);
+    order
 }
 
 /// `len_expr` of a matrix is "ROWS, COLS" (e.g. "NV, NV" or "6, NV").

@@ -88,6 +88,8 @@ pub fn inverse_dynamics(
     x233, x234, x235, x236, x237, x238]: [Real; 75];
     x30 = libm::cos(x0);
     x31 = libm::sin(x0);
+    x39 = libm::cos(x1);
+    x40 = libm::sin(x1);
     x32 = 9.81 * x31;
     x33 = 9.81 * x30;
     x34 = x4 * (-0.20000000000000004);
@@ -95,8 +97,6 @@ pub fn inverse_dynamics(
     x36 = x4 * 0.010910299600285583;
     x37 = (-0.16000000000000003) * x35;
     x38 = x36 - x37;
-    x39 = libm::cos(x1);
-    x40 = libm::sin(x1);
     x41 = 1.0 - x39;
     x42 = 0.6 * x41;
     x43 = 0.6 * x42;
@@ -321,11 +321,11 @@ pub fn nonlinear_effects(q: &[Real; NQ], v: &[Real; NV], out: &mut [Real; NV]) {
     x218, x219]: [Real; 57];
     x26 = libm::cos(x0);
     x27 = libm::sin(x0);
+    x31 = libm::cos(x1);
+    x32 = libm::sin(x1);
     x28 = 9.81 * x27;
     x29 = 9.81 * x26;
     x30 = (-0.16000000000000003) * x28;
-    x31 = libm::cos(x1);
-    x32 = libm::sin(x1);
     x33 = 1.0 - x31;
     x34 = 0.6 * x33;
     x35 = 0.6 * x34;
@@ -527,11 +527,11 @@ pub fn gravity(q: &[Real; NQ], out: &mut [Real; NV]) {
     x122]: [Real; 97];
     x19 = libm::cos(x0);
     x20 = libm::sin(x0);
+    x24 = libm::cos(x1);
+    x25 = libm::sin(x1);
     x21 = 9.81 * x20;
     x22 = 9.81 * x19;
     x23 = (-0.16000000000000003) * x21;
-    x24 = libm::cos(x1);
-    x25 = libm::sin(x1);
     x26 = 1.0 - x24;
     x27 = 0.6 * x26;
     x28 = 0.6 * x27;

@@ -109,6 +109,10 @@ pub fn inverse_dynamics(
     let [x430, x431, x432, x433, x434, x435, x436, x437, x438, x439, x440, x441, x442,
     x443, x444, x445, x446, x447, x448, x449, x450, x451, x452, x453, x454, x455, x456,
     x457, x458, x459, x460, x461, x462, x463]: [Real; 34];
+    x110 = libm::cosf(x4);
+    x111 = libm::sinf(x4);
+    x300 = libm::cosf(x6);
+    x301 = libm::sinf(x6);
     x46 = x0 + x0;
     x47 = x1 + x1;
     x48 = x2 + x2;
@@ -173,8 +177,6 @@ pub fn inverse_dynamics(
     x107 = 0.15 * x82;
     x108 = x103 - x106;
     x109 = x104 + x107;
-    x110 = libm::cosf(x4);
-    x111 = libm::sinf(x4);
     x112 = x10 * x110;
     x113 = x12 * x111;
     x114 = x112 - x113;
@@ -363,8 +365,6 @@ pub fn inverse_dynamics(
     x297 = 0.015 * x273;
     x298 = x294 - x296;
     x299 = x295 + x297;
-    x300 = libm::cosf(x6);
-    x301 = libm::sinf(x6);
     x302 = x203 * x300;
     x303 = x206 * x301;
     x304 = x302 - x303;
@@ -571,6 +571,10 @@ pub fn nonlinear_effects(q: &[Real; NQ], v: &[Real; NV], out: &mut [Real; NV]) {
     x380, x381, x382, x383, x384, x385, x386, x387, x388, x389, x390, x391, x392, x393,
     x394, x395, x396, x397, x398, x399, x400, x401, x402, x403, x404, x405, x406, x407,
     x408, x409, x410, x411, x412, x413, x414, x415, x416, x417]: [Real; 121];
+    x88 = libm::cosf(x4);
+    x89 = libm::sinf(x4);
+    x256 = libm::cosf(x6);
+    x257 = libm::sinf(x6);
     x37 = x0 + x0;
     x38 = x1 + x1;
     x39 = x2 + x2;
@@ -622,8 +626,6 @@ pub fn nonlinear_effects(q: &[Real; NQ], v: &[Real; NV], out: &mut [Real; NV]) {
     x85 = 0.15 * x66;
     x86 = x77 - x84;
     x87 = x80 + x85;
-    x88 = libm::cosf(x4);
-    x89 = libm::sinf(x4);
     x90 = x10 * x88;
     x91 = x12 * x89;
     x92 = x90 - x91;
@@ -786,8 +788,6 @@ pub fn nonlinear_effects(q: &[Real; NQ], v: &[Real; NV], out: &mut [Real; NV]) {
     x253 = 0.015 * x229;
     x254 = x250 - x252;
     x255 = x251 + x253;
-    x256 = libm::cosf(x6);
-    x257 = libm::sinf(x6);
     x258 = x166 * x256;
     x259 = x169 * x257;
     x260 = x258 - x259;
@@ -972,6 +972,10 @@ pub fn gravity(q: &[Real; NQ], out: &mut [Real; NV]) {
     x133, x134, x135, x136, x137, x138, x139, x140, x141, x142, x143, x144, x145, x146,
     x147, x148, x149]: [Real; 128];
     let [x150]: [Real; 1];
+    x42 = libm::cosf(x4);
+    x43 = libm::sinf(x4);
+    x68 = libm::cosf(x6);
+    x69 = libm::sinf(x6);
     x21 = x0 + x0;
     x22 = x1 + x1;
     x23 = x2 + x2;
@@ -993,8 +997,6 @@ pub fn gravity(q: &[Real; NQ], out: &mut [Real; NV]) {
     x39 = 3.0 * x36;
     x40 = 0.15 * x35;
     x41 = 0.15 * x34;
-    x42 = libm::cosf(x4);
-    x43 = libm::sinf(x4);
     x44 = x34 * x42;
     x45 = x36 * x43;
     x46 = x44 - x45;
@@ -1019,8 +1021,6 @@ pub fn gravity(q: &[Real; NQ], out: &mut [Real; NV]) {
     x65 = 0.3 * x49;
     x66 = 0.015 * x49;
     x67 = 0.015 * x62;
-    x68 = libm::cosf(x6);
-    x69 = libm::sinf(x6);
     x70 = x59 * x68;
     x71 = x62 * x69;
     x72 = x70 - x71;
@@ -1132,10 +1132,10 @@ pub fn mass_matrix(q: &[Real; NQ], out: &mut [[Real; NV]; NV]) {
     ]: [Real; 68];
     x23 = libm::cosf(x0);
     x24 = libm::sinf(x0);
-    x25 = x1 * 0.9553365;
-    x26 = x1 * 0.29552022;
     x27 = libm::cosf(x2);
     x28 = libm::sinf(x2);
+    x25 = x1 * 0.9553365;
+    x26 = x1 * 0.29552022;
     x31 = x28 * (-0.008);
     x32 = x27 * (-0.008);
     x33 = 0.1 * x32;
@@ -1361,6 +1361,10 @@ pub fn center_of_mass(q: &[Real; NQ], out: &mut [Real; 3]) {
     x148, x149, x150]: [Real; 128];
     let [x151, x152, x153, x154, x155, x156, x157, x158, x159, x160, x161, x162, x163,
     x164, x165, x166, x167, x168, x169, x170, x171, x172, x174, x175, x176]: [Real; 25];
+    x47 = libm::cosf(x7);
+    x48 = libm::sinf(x7);
+    x111 = libm::cosf(x9);
+    x112 = libm::sinf(x9);
     x23 = x3 + x3;
     x24 = x4 + x4;
     x25 = x5 + x5;
@@ -1385,8 +1389,6 @@ pub fn center_of_mass(q: &[Real; NQ], out: &mut [Real; 3]) {
     x44 = x26 + x33;
     x45 = x29 + x32;
     x46 = 1.0 - x45;
-    x47 = libm::cosf(x7);
-    x48 = libm::sinf(x7);
     x49 = x36 * x47;
     x50 = x38 * x48;
     x51 = x49 - x50;
@@ -1449,8 +1451,6 @@ pub fn center_of_mass(q: &[Real; NQ], out: &mut [Real; 3]) {
     x108 = x70 + x97;
     x109 = x71 + x102;
     x110 = x72 + x107;
-    x111 = libm::cosf(x9);
-    x112 = libm::sinf(x9);
     x113 = x77 * x111;
     x114 = x80 * x112;
     x115 = x113 - x114;
@@ -1596,6 +1596,10 @@ pub fn centroidal_momentum_matrix(q: &[Real; NQ], out: &mut [[Real; NV]; 6]) {
     x883, x884, x885, x886, x887, x888, x889, x890, x891, x892, x893, x894, x895, x896,
     x897, x898, x899, x900, x901, x902, x903, x904, x905, x906, x907, x908, x909, x910,
     x911, x912, x913, x914, x915, x916, x917, x918, x919]: [Real; 120];
+    x55 = libm::cosf(x7);
+    x56 = libm::sinf(x7);
+    x119 = libm::cosf(x9);
+    x120 = libm::sinf(x9);
     x31 = x3 + x3;
     x32 = x4 + x4;
     x33 = x5 + x5;
@@ -1620,8 +1624,6 @@ pub fn centroidal_momentum_matrix(q: &[Real; NQ], out: &mut [[Real; NV]; 6]) {
     x52 = x34 + x41;
     x53 = x37 + x40;
     x54 = 1.0 - x53;
-    x55 = libm::cosf(x7);
-    x56 = libm::sinf(x7);
     x57 = x44 * x55;
     x58 = x46 * x56;
     x59 = x57 - x58;
@@ -1684,8 +1686,6 @@ pub fn centroidal_momentum_matrix(q: &[Real; NQ], out: &mut [[Real; NV]; 6]) {
     x116 = x78 + x105;
     x117 = x79 + x110;
     x118 = x80 + x115;
-    x119 = libm::cosf(x9);
-    x120 = libm::sinf(x9);
     x121 = x85 * x119;
     x122 = x88 * x120;
     x123 = x121 - x122;
@@ -2518,6 +2518,10 @@ pub fn frame_placement_foot(
     x101, x102, x103, x104, x105, x106, x107, x108, x109, x110, x111, x112, x113, x114,
     x115, x116, x117, x118, x119, x120, x121, x122, x123, x124, x125, x126, x127, x128,
     x129, x130, x131, x132, x133, x134, x135, x136]: [Real; 120];
+    x41 = libm::cosf(x7);
+    x42 = libm::sinf(x7);
+    x105 = libm::cosf(x9);
+    x106 = libm::sinf(x9);
     x17 = x3 + x3;
     x18 = x4 + x4;
     x19 = x5 + x5;
@@ -2542,8 +2546,6 @@ pub fn frame_placement_foot(
     x38 = x20 + x27;
     x39 = x23 + x26;
     x40 = 1.0 - x39;
-    x41 = libm::cosf(x7);
-    x42 = libm::sinf(x7);
     x43 = x30 * x41;
     x44 = x32 * x42;
     x45 = x43 - x44;
@@ -2606,8 +2608,6 @@ pub fn frame_placement_foot(
     x102 = x64 + x91;
     x103 = x65 + x96;
     x104 = x66 + x101;
-    x105 = libm::cosf(x9);
-    x106 = libm::sinf(x9);
     x107 = x71 * x105;
     x108 = x74 * x106;
     x109 = x107 - x108;
