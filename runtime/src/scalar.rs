@@ -40,6 +40,11 @@ pub trait Scalar:
     fn sin(self) -> Self;
     /// Cosine, from `libm`.
     fn cos(self) -> Self;
+    /// Sine and cosine of the same argument in one call, from `libm`'s
+    /// `sincos`: one argument reduction instead of two. Its own operation,
+    /// not `(self.sin(), self.cos())`, so the engine and the code emitted
+    /// from a recording of it call the same function.
+    fn sin_cos(self) -> (Self, Self);
     /// Best-effort conversion back to `f64`, for reports and tests. A
     /// symbolic scalar that is not a constant returns `None`.
     fn to_f64(self) -> Option<f64>;
@@ -69,6 +74,10 @@ impl Scalar for f64 {
     #[inline(always)]
     fn cos(self) -> Self {
         libm::cos(self)
+    }
+    #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        libm::sincos(self)
     }
     #[inline(always)]
     fn to_f64(self) -> Option<f64> {
@@ -102,6 +111,10 @@ impl Scalar for f32 {
         libm::cosf(self)
     }
     #[inline(always)]
+    fn sin_cos(self) -> (Self, Self) {
+        libm::sincosf(self)
+    }
+    #[inline(always)]
     fn to_f64(self) -> Option<f64> {
         Some(self as f64)
     }
@@ -126,5 +139,9 @@ mod tests {
         let x = 0.7f64;
         assert_eq!(Scalar::sin(x).to_bits(), libm::sin(x).to_bits());
         assert_eq!(Scalar::cos(0.7f32).to_bits(), libm::cosf(0.7).to_bits());
+        let (s, c) = Scalar::sin_cos(x);
+        assert_eq!((s.to_bits(), c.to_bits()), (libm::sincos(x).0.to_bits(), libm::sincos(x).1.to_bits()));
+        let (s, c) = Scalar::sin_cos(0.7f32);
+        assert_eq!((s.to_bits(), c.to_bits()), (libm::sincosf(0.7).0.to_bits(), libm::sincosf(0.7).1.to_bits()));
     }
 }

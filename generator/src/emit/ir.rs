@@ -30,6 +30,10 @@ pub enum Op {
     Sin(usize),
     /// cos a (`libm`).
     Cos(usize),
+    /// The sine half of `libm`'s sincos(a).
+    SinOfSinCos(usize),
+    /// The cosine half of `libm`'s sincos(a).
+    CosOfSinCos(usize),
 }
 
 impl Op {
@@ -38,7 +42,9 @@ impl Op {
         let (a, b) = match *self {
             Op::Input { .. } | Op::Const(_) => (None, None),
             Op::Add(a, b) | Op::Sub(a, b) | Op::Mul(a, b) | Op::Div(a, b) => (Some(a), Some(b)),
-            Op::Neg(a) | Op::Sqrt(a) | Op::Sin(a) | Op::Cos(a) => (Some(a), None),
+            Op::Neg(a) | Op::Sqrt(a) | Op::Sin(a) | Op::Cos(a) | Op::SinOfSinCos(a) | Op::CosOfSinCos(a) => {
+                (Some(a), None)
+            }
         };
         a.into_iter().chain(b)
     }
@@ -139,7 +145,7 @@ impl Program {
                 Op::Div(..) => c.div += 1,
                 Op::Neg(..) => c.neg += 1,
                 Op::Sqrt(..) => c.sqrt += 1,
-                Op::Sin(..) | Op::Cos(..) => c.trig += 1,
+                Op::Sin(..) | Op::Cos(..) | Op::SinOfSinCos(..) | Op::CosOfSinCos(..) => c.trig += 1,
                 Op::Input { .. } | Op::Const(..) => {}
             }
         }

@@ -45,6 +45,8 @@ fn to_program(name: &str, doc: &str, p: &trace::Program, inputs: Vec<Arg>, outpu
                     UnOp::Sqrt => Op::Sqrt(a),
                     UnOp::Sin => Op::Sin(a),
                     UnOp::Cos => Op::Cos(a),
+                    UnOp::SinOfSinCos => Op::SinOfSinCos(a),
+                    UnOp::CosOfSinCos => Op::CosOfSinCos(a),
                 }
             }
         })

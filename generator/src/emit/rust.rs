@@ -72,9 +72,26 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
         }
     }
     let name = format_ident!("{}", p.name);
-    let (sin, cos, sqrt) = match scalar {
-        ScalarType::F64 => (quote!(libm::sin), quote!(libm::cos), quote!(libm::sqrt)),
-        ScalarType::F32 => (quote!(libm::sinf), quote!(libm::cosf), quote!(libm::sqrtf)),
+    let (sin, cos, sqrt, sincos) = match scalar {
+        ScalarType::F64 => (quote!(libm::sin), quote!(libm::cos), quote!(libm::sqrt), quote!(libm::sincos)),
+        ScalarType::F32 => (quote!(libm::sinf), quote!(libm::cosf), quote!(libm::sqrtf), quote!(libm::sincosf)),
+    };
+    // The two halves of one `sincos(a)` (either may be dead), keyed by `a`:
+    // written as one call where the first of them comes.
+    let mut sincos_of: std::collections::HashMap<usize, (Option<usize>, Option<usize>)> = Default::default();
+    for (i, op) in p.nodes.iter().enumerate() {
+        match *op {
+            Op::SinOfSinCos(a) => sincos_of.entry(a).or_default().0 = Some(i),
+            Op::CosOfSinCos(a) => sincos_of.entry(a).or_default().1 = Some(i),
+            _ => {}
+        }
+    }
+    let half = |h: Option<usize>| match h {
+        Some(i) => {
+            let x = var(i);
+            quote!(#x)
+        }
+        None => quote!(_),
     };
     // Inputs: destructure each array once, binding used elements to the
     // variable of their Input node and ignoring the rest (no indexing).
@@ -182,6 +199,13 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
                 let a = o(a);
                 quote!(#cos(#a))
             }
+            Op::SinOfSinCos(a) | Op::CosOfSinCos(a) => {
+                // The first half reached writes both; the second is done.
+                let Some((s, c)) = sincos_of.remove(&a) else { continue };
+                let (s, c, a) = (half(s), half(c), o(a));
+                stmts.push(quote!((#s, #c) = #sincos(#a);));
+                continue;
+            }
         };
         stmts.push(quote!(#x = #e;));
     }
@@ -217,7 +241,8 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
     })
 }
 
-/// The order the statements are written in: every library call (sin, cos)
+/// The order the statements are written in: every library call (sin, cos,
+/// sincos)
 /// and what it depends on first, then the rest, each part in program
 /// order. Still a topological order, and only the order of independent
 /// statements changes, so every value is the same to the bit. Why: a call
@@ -230,7 +255,7 @@ fn call_first_order(p: &Program) -> Vec<usize> {
     let mut first = vec![false; n];
     for i in (0..n).rev() {
         let op = p.nodes[i];
-        if matches!(op, Op::Sin(_) | Op::Cos(_)) {
+        if matches!(op, Op::Sin(_) | Op::Cos(_) | Op::SinOfSinCos(_) | Op::CosOfSinCos(_)) {
             first[i] = true;
         }
         if first[i] {

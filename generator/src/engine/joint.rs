@@ -67,8 +67,7 @@ impl<T: Scalar> JointT<T> {
         match *self {
             JointT::FreeFlyer => Se3 { rot: quat_to_rot(q[3], q[4], q[5], q[6]), trans: [q[0], q[1], q[2]] },
             JointT::RevoluteAligned { k, negative } => {
-                let c = q[0].cos();
-                let s0 = q[0].sin();
+                let (s0, c) = q[0].sin_cos();
                 let s = if negative { -s0 } else { s0 };
                 let rot = match k {
                     0 => [[o, z, z], [z, c, -s], [z, s, c]],
@@ -78,8 +77,7 @@ impl<T: Scalar> JointT<T> {
                 Se3 { rot, trans: [z; 3] }
             }
             JointT::Revolute { axis: a } => {
-                let c = q[0].cos();
-                let s = q[0].sin();
+                let (s, c) = q[0].sin_cos();
                 let t = o - c;
                 // R = c·1 + s[a]× + (1 − c) a aᵀ (Rodrigues, unit a).
                 let rot: M3<T> = [

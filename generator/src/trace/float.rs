@@ -135,6 +135,8 @@ pub fn apply_un<F: TraceFloat>(op: UnOp, a: F) -> F {
         UnOp::Sqrt => Scalar::sqrt(a),
         UnOp::Sin => Scalar::sin(a),
         UnOp::Cos => Scalar::cos(a),
+        UnOp::SinOfSinCos => Scalar::sin_cos(a).0,
+        UnOp::CosOfSinCos => Scalar::sin_cos(a).1,
     }
 }
 

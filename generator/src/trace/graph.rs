@@ -34,7 +34,7 @@
 //! a − y), so the recorded graph carries fewer negations than the engine
 //! spells out. Never done: reassociation, reordering of sums, distribution,
 //! fused multiply-add, x/x → 1 (x may be 0), 0/x → 0 (x may be 0), any
-//! rewrite of sin, cos or sqrt other than folding (`libm` is not guaranteed
+//! rewrite of sin, cos, sincos or sqrt other than folding (`libm` is not guaranteed
 //! to be odd/even-symmetric bit for bit).
 
 use super::float::{fold_bin, fold_un, Precision};
@@ -80,6 +80,10 @@ pub enum UnOp {
     Sin,
     /// `cos(a)`, `libm`.
     Cos,
+    /// The sine half of `libm`'s `sincos(a)`.
+    SinOfSinCos,
+    /// The cosine half of `libm`'s `sincos(a)`.
+    CosOfSinCos,
 }
 
 /// What a node computes.

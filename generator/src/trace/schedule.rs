@@ -89,8 +89,8 @@ impl Program {
                 Op::Bin(BinOp::Div, ..) => c.div += 1,
                 Op::Un(UnOp::Neg, _) => c.neg += 1,
                 Op::Un(UnOp::Sqrt, _) => c.sqrt += 1,
-                Op::Un(UnOp::Sin, _) => c.sin += 1,
-                Op::Un(UnOp::Cos, _) => c.cos += 1,
+                Op::Un(UnOp::Sin | UnOp::SinOfSinCos, _) => c.sin += 1,
+                Op::Un(UnOp::Cos | UnOp::CosOfSinCos, _) => c.cos += 1,
             }
         }
         c

@@ -161,6 +161,11 @@ impl Scalar for Sym {
     fn cos(self) -> Self {
         self.un(UnOp::Cos)
     }
+    /// Two nodes, the halves of one `sincos` call (the emitter fuses them
+    /// back into one call).
+    fn sin_cos(self) -> (Self, Self) {
+        (self.un(UnOp::SinOfSinCos), self.un(UnOp::CosOfSinCos))
+    }
     /// `Some` for a constant (its value in the recording precision,
     /// widened, exactly as `f32::to_f64` would give), `None` otherwise, and
     /// `None` for a `Sym` whose recording has ended.

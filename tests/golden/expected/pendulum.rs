@@ -66,7 +66,7 @@ pub fn inverse_dynamics(
     let [x0] = *q;
     let [x1] = *a;
     let [x5, x6, x7, x8, x9, x10, x11]: [Real; 7];
-    x5 = libm::sin(x0);
+    (x5, _) = libm::sincos(x0);
     x6 = (-9.81) * x5;
     x7 = x1 * (-0.5);
     x8 = x6 + x7;
@@ -90,7 +90,7 @@ pub fn nonlinear_effects(q: &[Real; NQ], v: &[Real; NV], out: &mut [Real; NV]) {
     let _ = v;
     let [x0] = *q;
     let [x3, x4, x5]: [Real; 3];
-    x3 = libm::sin(x0);
+    (x3, _) = libm::sincos(x0);
     x4 = (-9.81) * x3;
     x5 = (-0.5) * x4;
     *out = [x5];
@@ -108,7 +108,7 @@ pub fn nonlinear_effects(q: &[Real; NQ], v: &[Real; NV], out: &mut [Real; NV]) {
 pub fn gravity(q: &[Real; NQ], out: &mut [Real; NV]) {
     let [x0] = *q;
     let [x3, x4, x5]: [Real; 3];
-    x3 = libm::sin(x0);
+    (x3, _) = libm::sincos(x0);
     x4 = (-9.81) * x3;
     x5 = (-0.5) * x4;
     *out = [x5];
@@ -140,10 +140,9 @@ pub fn mass_matrix(q: &[Real; NQ], out: &mut [[Real; NV]; NV]) {
 pub fn center_of_mass(q: &[Real; NQ], out: &mut [Real; 3]) {
     let [x0] = *q;
     let [x4, x5, x6, x7, x8]: [Real; 5];
-    x4 = libm::cos(x0);
-    x5 = libm::sin(x0);
-    x6 = (-0.5) * x5;
-    x7 = (-0.5) * x4;
+    (x4, x5) = libm::sincos(x0);
+    x6 = (-0.5) * x4;
+    x7 = (-0.5) * x5;
     x8 = 1.0 + x7;
     *out = [x6, 0.0, x8];
 }
@@ -161,10 +160,9 @@ pub fn centroidal_momentum_matrix(q: &[Real; NQ], out: &mut [[Real; NV]; 6]) {
     let [x0] = *q;
     let [x5, x6, x7, x8, x9, x10, x11, x12, x14, x15, x16, x17, x18, x19, x20,
     ]: [Real; 15];
-    x5 = libm::cos(x0);
-    x6 = libm::sin(x0);
-    x7 = (-0.5) * x6;
-    x8 = (-0.5) * x5;
+    (x5, x6) = libm::sincos(x0);
+    x7 = (-0.5) * x5;
+    x8 = (-0.5) * x6;
     x9 = 1.0 + x8;
     x10 = x8 + x8;
     x11 = 1.0 + x10;
@@ -196,13 +194,12 @@ pub fn frame_placement_tip(
 ) {
     let [x0] = *q;
     let [x4, x5, x6, x7, x8, x9]: [Real; 6];
-    x4 = libm::cos(x0);
-    x5 = libm::sin(x0);
-    x6 = -x5;
-    x7 = (-0.5) * x5;
-    x8 = (-0.5) * x4;
+    (x4, x5) = libm::sincos(x0);
+    x6 = -x4;
+    x7 = (-0.5) * x4;
+    x8 = (-0.5) * x5;
     x9 = 1.0 + x8;
-    *rot = [[x4, 0.0, x5], [0.0, 1.0, 0.0], [x6, 0.0, x4]];
+    *rot = [[x5, 0.0, x4], [0.0, 1.0, 0.0], [x6, 0.0, x5]];
     *trans = [x7, 0.0, x9];
 }
 /// World placement of frame number `frame` (see [`frame`]): writes
