@@ -214,7 +214,19 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
         let an = format_ident!("{}", a.name);
         let vals: Vec<TokenStream> = res.iter().map(|&i| operand(p, i, scalar)).collect();
         match a.shape {
-            Shape::Vector(_) => writes.push(quote!(*#an = [#(#vals),*];)),
+            // One element at a time, through `black_box` (the identity):
+            // the consecutive stores of a whole-array write are where
+            // LLVM's SLP vectorizer (on at opt-level 3) seeds the 2-lane
+            // vector trees it then grows back through the arithmetic, with
+            // a shuffle per lane change, which costs more than it saves on
+            // this code (callgrind, inverse_dynamics: talos_full_v2 −7 %,
+            // hyq_no_sensors −22 %, ur5_robot +4 %).
+            Shape::Vector(_) => {
+                for (k, v) in vals.iter().enumerate() {
+                    let k = proc_macro2::Literal::usize_unsuffixed(k);
+                    writes.push(quote!(#an[#k] = core::hint::black_box(#v);));
+                }
+            }
             Shape::Matrix { rows, cols } => {
                 let rows_ts = (0..rows).map(|r| {
                     let row = &vals[r * cols..(r + 1) * cols];

@@ -525,7 +525,15 @@ pub fn inverse_dynamics(
     x461 = x108 + x456;
     x462 = x109 + x457;
     x463 = x105 + x453;
-    *tau = [x458, x459, x460, x461, x462, x463, x440, x406, x389];
+    tau[0] = core::hint::black_box(x458);
+    tau[1] = core::hint::black_box(x459);
+    tau[2] = core::hint::black_box(x460);
+    tau[3] = core::hint::black_box(x461);
+    tau[4] = core::hint::black_box(x462);
+    tau[5] = core::hint::black_box(x463);
+    tau[6] = core::hint::black_box(x440);
+    tau[7] = core::hint::black_box(x406);
+    tau[8] = core::hint::black_box(x389);
 }
 /// Nonlinear effects C(q, v)·v + g(q) (RNEA with a = 0).
 ///
@@ -944,7 +952,15 @@ pub fn nonlinear_effects(q: &[Real; NQ], v: &[Real; NV], out: &mut [Real; NV]) {
     x415 = x86 + x410;
     x416 = x87 + x411;
     x417 = x83 + x407;
-    *out = [x412, x413, x414, x415, x416, x417, x394, x360, x343];
+    out[0] = core::hint::black_box(x412);
+    out[1] = core::hint::black_box(x413);
+    out[2] = core::hint::black_box(x414);
+    out[3] = core::hint::black_box(x415);
+    out[4] = core::hint::black_box(x416);
+    out[5] = core::hint::black_box(x417);
+    out[6] = core::hint::black_box(x394);
+    out[7] = core::hint::black_box(x360);
+    out[8] = core::hint::black_box(x343);
 }
 /// Generalized gravity g(q) (RNEA with v = a = 0).
 ///
@@ -1095,7 +1111,15 @@ pub fn gravity(q: &[Real; NQ], out: &mut [Real; NV]) {
     x148 = x39 + x135;
     x149 = x144 - x40;
     x150 = x41 + x145;
-    *out = [x146, x147, x148, x149, x150, x141, x129, x95, x81];
+    out[0] = core::hint::black_box(x146);
+    out[1] = core::hint::black_box(x147);
+    out[2] = core::hint::black_box(x148);
+    out[3] = core::hint::black_box(x149);
+    out[4] = core::hint::black_box(x150);
+    out[5] = core::hint::black_box(x141);
+    out[6] = core::hint::black_box(x129);
+    out[7] = core::hint::black_box(x95);
+    out[8] = core::hint::black_box(x81);
 }
 /// Joint-space mass matrix M(q) (CRBA), symmetric, both triangles written.
 ///
@@ -1504,7 +1528,9 @@ pub fn center_of_mass(q: &[Real; NQ], out: &mut [Real; 3]) {
     x174 = x170 / 4.0;
     x175 = x171 / 4.0;
     x176 = x172 / 4.0;
-    *out = [x174, x175, x176];
+    out[0] = core::hint::black_box(x174);
+    out[1] = core::hint::black_box(x175);
+    out[2] = core::hint::black_box(x176);
 }
 /// Centroidal momentum matrix A_G(q) (Orin et al.): h_G = A_G·v.
 ///
@@ -2625,7 +2651,9 @@ pub fn frame_placement_foot(
     x135 = x129 + x132;
     x136 = x130 + x133;
     *rot = [[x109, x112, x48], [x115, x118, x54], [x121, x124, x60]];
-    *trans = [x134, x135, x136];
+    trans[0] = core::hint::black_box(x134);
+    trans[1] = core::hint::black_box(x135);
+    trans[2] = core::hint::black_box(x136);
 }
 /// World placement of frame number `frame` (see [`frame`]): writes
 /// the rotation (row-major) and translation and returns `true`, or
