@@ -72,9 +72,26 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
         }
     }
     let name = format_ident!("{}", p.name);
-    let (sin, cos, sqrt) = match scalar {
-        ScalarType::F64 => (quote!(libm::sin), quote!(libm::cos), quote!(libm::sqrt)),
-        ScalarType::F32 => (quote!(libm::sinf), quote!(libm::cosf), quote!(libm::sqrtf)),
+    let (sin, cos, sqrt, sincos) = match scalar {
+        ScalarType::F64 => (quote!(libm::sin), quote!(libm::cos), quote!(libm::sqrt), quote!(libm::sincos)),
+        ScalarType::F32 => (quote!(libm::sinf), quote!(libm::cosf), quote!(libm::sqrtf), quote!(libm::sincosf)),
+    };
+    // The two halves of one `sincos(a)` (either may be dead), keyed by `a`:
+    // written as one call where the first of them comes.
+    let mut sincos_of: std::collections::HashMap<usize, (Option<usize>, Option<usize>)> = Default::default();
+    for (i, op) in p.nodes.iter().enumerate() {
+        match *op {
+            Op::SinOfSinCos(a) => sincos_of.entry(a).or_default().0 = Some(i),
+            Op::CosOfSinCos(a) => sincos_of.entry(a).or_default().1 = Some(i),
+            _ => {}
+        }
+    }
+    let half = |h: Option<usize>| match h {
+        Some(i) => {
+            let x = var(i);
+            quote!(#x)
+        }
+        None => quote!(_),
     };
     // Inputs: destructure each array once, binding used elements to the
     // variable of their Input node and ignoring the rest (no indexing).
@@ -144,7 +161,8 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
         quote!(let [#(#c),*]: [Real; #n];)
     });
     let mut stmts = Vec::with_capacity(p.nodes.len());
-    for (i, op) in p.nodes.iter().enumerate() {
+    for i in call_first_order(p) {
+        let op = &p.nodes[i];
         let x = var(i);
         let o = |j: usize| operand(p, j, scalar);
         let e = match *op {
@@ -181,6 +199,13 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
                 let a = o(a);
                 quote!(#cos(#a))
             }
+            Op::SinOfSinCos(a) | Op::CosOfSinCos(a) => {
+                // The first half reached writes both; the second is done.
+                let Some((s, c)) = sincos_of.remove(&a) else { continue };
+                let (s, c, a) = (half(s), half(c), o(a));
+                stmts.push(quote!((#s, #c) = #sincos(#a);));
+                continue;
+            }
         };
         stmts.push(quote!(#x = #e;));
     }
@@ -189,7 +214,19 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
         let an = format_ident!("{}", a.name);
         let vals: Vec<TokenStream> = res.iter().map(|&i| operand(p, i, scalar)).collect();
         match a.shape {
-            Shape::Vector(_) => writes.push(quote!(*#an = [#(#vals),*];)),
+            // One element at a time, through `black_box` (the identity):
+            // the consecutive stores of a whole-array write are where
+            // LLVM's SLP vectorizer (on at opt-level 3) seeds the 2-lane
+            // vector trees it then grows back through the arithmetic, with
+            // a shuffle per lane change, which costs more than it saves on
+            // this code (callgrind, inverse_dynamics: talos_full_v2 −7 %,
+            // hyq_no_sensors −22 %, ur5_robot +4 %).
+            Shape::Vector(_) => {
+                for (k, v) in vals.iter().enumerate() {
+                    let k = proc_macro2::Literal::usize_unsuffixed(k);
+                    writes.push(quote!(#an[#k] = core::hint::black_box(#v);));
+                }
+            }
             Shape::Matrix { rows, cols } => {
                 let rows_ts = (0..rows).map(|r| {
                     let row = &vals[r * cols..(r + 1) * cols];
@@ -214,6 +251,34 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
             #(#writes)*
         }
     })
+}
+
+/// The order the statements are written in: every library call (sin, cos,
+/// sincos)
+/// and what it depends on first, then the rest, each part in program
+/// order. Still a topological order, and only the order of independent
+/// statements changes, so every value is the same to the bit. Why: a call
+/// clobbers every vector register (all are caller-saved on x86-64 and
+/// AArch64), so a call in the middle of the arithmetic makes the compiler
+/// spill and reload everything live across it; before the arithmetic
+/// starts, almost nothing is.
+fn call_first_order(p: &Program) -> Vec<usize> {
+    let n = p.nodes.len();
+    let mut first = vec![false; n];
+    for i in (0..n).rev() {
+        let op = p.nodes[i];
+        if matches!(op, Op::Sin(_) | Op::Cos(_) | Op::SinOfSinCos(_) | Op::CosOfSinCos(_)) {
+            first[i] = true;
+        }
+        if first[i] {
+            for a in op.operands() {
+                first[a] = true;
+            }
+        }
+    }
+    let (mut order, rest): (Vec<usize>, Vec<usize>) = (0..n).partition(|&i| first[i]);
+    order.extend(rest);
+    order
 }
 
 /// `len_expr` of a matrix is "ROWS, COLS" (e.g. "NV, NV" or "6, NV").

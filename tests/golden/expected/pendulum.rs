@@ -54,7 +54,7 @@ pub mod frame {
 /// # Outputs
 /// - `tau`: joint torques (dim NV); for a floating base τ[0..6] is the base wrench [force; moment] in the base frame
 ///
-/// Total ops: 5 (add 1, mul 3, div 0, neg 0, sqrt 0, trig 1).
+/// Total ops: 7 (add 2, mul 4, div 0, neg 0, sqrt 0, trig 1).
 #[allow(clippy::all, clippy::pedantic, unused_parens, unused_variables)]
 pub fn inverse_dynamics(
     q: &[Real; NQ],
@@ -65,13 +65,15 @@ pub fn inverse_dynamics(
     let _ = v;
     let [x0] = *q;
     let [x1] = *a;
-    let [x5, x6, x7, x8, x9]: [Real; 5];
-    x5 = libm::sin(x0);
+    let [x5, x6, x7, x8, x9, x10, x11]: [Real; 7];
+    (x5, _) = libm::sincos(x0);
     x6 = (-9.81) * x5;
-    x7 = x1 * 0.251;
-    x8 = (-0.5) * x6;
-    x9 = x7 + x8;
-    *tau = [x9];
+    x7 = x1 * (-0.5);
+    x8 = x6 + x7;
+    x9 = x1 * 0.0010000000000000009;
+    x10 = (-0.5) * x8;
+    x11 = x9 + x10;
+    tau[0] = core::hint::black_box(x11);
 }
 /// Nonlinear effects C(q, v)·v + g(q) (RNEA with a = 0).
 ///
@@ -88,10 +90,10 @@ pub fn nonlinear_effects(q: &[Real; NQ], v: &[Real; NV], out: &mut [Real; NV]) {
     let _ = v;
     let [x0] = *q;
     let [x3, x4, x5]: [Real; 3];
-    x3 = libm::sin(x0);
+    (x3, _) = libm::sincos(x0);
     x4 = (-9.81) * x3;
     x5 = (-0.5) * x4;
-    *out = [x5];
+    out[0] = core::hint::black_box(x5);
 }
 /// Generalized gravity g(q) (RNEA with v = a = 0).
 ///
@@ -106,10 +108,10 @@ pub fn nonlinear_effects(q: &[Real; NQ], v: &[Real; NV], out: &mut [Real; NV]) {
 pub fn gravity(q: &[Real; NQ], out: &mut [Real; NV]) {
     let [x0] = *q;
     let [x3, x4, x5]: [Real; 3];
-    x3 = libm::sin(x0);
+    (x3, _) = libm::sincos(x0);
     x4 = (-9.81) * x3;
     x5 = (-0.5) * x4;
-    *out = [x5];
+    out[0] = core::hint::black_box(x5);
 }
 /// Joint-space mass matrix M(q) (CRBA), symmetric, both triangles written.
 ///
@@ -138,12 +140,13 @@ pub fn mass_matrix(q: &[Real; NQ], out: &mut [[Real; NV]; NV]) {
 pub fn center_of_mass(q: &[Real; NQ], out: &mut [Real; 3]) {
     let [x0] = *q;
     let [x4, x5, x6, x7, x8]: [Real; 5];
-    x4 = libm::cos(x0);
-    x5 = libm::sin(x0);
-    x6 = (-0.5) * x5;
-    x7 = (-0.5) * x4;
+    (x4, x5) = libm::sincos(x0);
+    x6 = (-0.5) * x4;
+    x7 = (-0.5) * x5;
     x8 = 1.0 + x7;
-    *out = [x6, 0.0, x8];
+    out[0] = core::hint::black_box(x6);
+    out[1] = core::hint::black_box(0.0);
+    out[2] = core::hint::black_box(x8);
 }
 /// Centroidal momentum matrix A_G(q) (Orin et al.): h_G = A_G·v.
 ///
@@ -159,10 +162,9 @@ pub fn centroidal_momentum_matrix(q: &[Real; NQ], out: &mut [[Real; NV]; 6]) {
     let [x0] = *q;
     let [x5, x6, x7, x8, x9, x10, x11, x12, x14, x15, x16, x17, x18, x19, x20,
     ]: [Real; 15];
-    x5 = libm::cos(x0);
-    x6 = libm::sin(x0);
-    x7 = (-0.5) * x6;
-    x8 = (-0.5) * x5;
+    (x5, x6) = libm::sincos(x0);
+    x7 = (-0.5) * x5;
+    x8 = (-0.5) * x6;
     x9 = 1.0 + x8;
     x10 = x8 + x8;
     x11 = 1.0 + x10;
@@ -194,14 +196,15 @@ pub fn frame_placement_tip(
 ) {
     let [x0] = *q;
     let [x4, x5, x6, x7, x8, x9]: [Real; 6];
-    x4 = libm::cos(x0);
-    x5 = libm::sin(x0);
-    x6 = -x5;
-    x7 = (-0.5) * x5;
-    x8 = (-0.5) * x4;
+    (x4, x5) = libm::sincos(x0);
+    x6 = -x4;
+    x7 = (-0.5) * x4;
+    x8 = (-0.5) * x5;
     x9 = 1.0 + x8;
-    *rot = [[x4, 0.0, x5], [0.0, 1.0, 0.0], [x6, 0.0, x4]];
-    *trans = [x7, 0.0, x9];
+    *rot = [[x5, 0.0, x4], [0.0, 1.0, 0.0], [x6, 0.0, x5]];
+    trans[0] = core::hint::black_box(x7);
+    trans[1] = core::hint::black_box(0.0);
+    trans[2] = core::hint::black_box(x9);
 }
 /// World placement of frame number `frame` (see [`frame`]): writes
 /// the rotation (row-major) and translation and returns `true`, or
