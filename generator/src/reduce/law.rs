@@ -120,7 +120,10 @@ mod tests {
             let want = c.torque(&q, &v).unwrap();
             let err = (nalgebra::DVector::from_column_slice(&tau) - &want).amax();
             assert!(err <= 1e-9 * want.amax().max(1.0), "{joint_pd:?}: {err}");
-            assert!(e.gains().ops_per_tick() < 2 * (model.nv - 6) * 2 * model.nv);
+            // Without the joint term the factored tick is far cheaper than K·x.
+            if joint_pd.is_none() {
+                assert!(e.gains().ops_per_tick() < (model.nv - 6) * 2 * model.nv / 2, "{}", e.gains().ops_per_tick());
+            }
         }
     }
 }

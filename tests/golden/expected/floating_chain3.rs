@@ -20,7 +20,7 @@ pub const POSITION_LOWER: [Real; NJ] = [-2.0, -0.1, -2.0];
 pub const POSITION_UPPER: [Real; NJ] = [2.0, 0.1, 2.0];
 /// Velocity limits (rad/s or m/s), `inf` where none, by joint.
 pub const VELOCITY_LIMIT: [Real; NJ] = [5.0, 1.0, 5.0];
-/// Effort limits (N·m or N), `inf` where none, by joint.
+/// Effort limits (N·m or N), `inf` where none or ≤ 0 (unlimited), by joint.
 pub const EFFORT_LIMIT: [Real; NJ] = [10.0, 50.0, 10.0];
 /// Names of the frames with a `frame_placement_*` function.
 pub const FRAME_NAMES: [&str; 1] = ["foot"];

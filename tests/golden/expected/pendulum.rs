@@ -20,7 +20,7 @@ pub const POSITION_LOWER: [Real; NJ] = [-3.14];
 pub const POSITION_UPPER: [Real; NJ] = [3.14];
 /// Velocity limits (rad/s or m/s), `inf` where none, by joint.
 pub const VELOCITY_LIMIT: [Real; NJ] = [8.0];
-/// Effort limits (N·m or N), `inf` where none, by joint.
+/// Effort limits (N·m or N), `inf` where none or ≤ 0 (unlimited), by joint.
 pub const EFFORT_LIMIT: [Real; NJ] = [20.0];
 /// Names of the frames with a `frame_placement_*` function.
 pub const FRAME_NAMES: [&str; 1] = ["tip"];
