@@ -6,7 +6,9 @@
 //! - [`engine`]: the reference dynamics algorithms (RNEA, CRBA, CoM,
 //!   centroidal momentum, Jacobians, contact-constrained dynamics), generic
 //!   over [`tauforge_runtime::Scalar`] so that `f32`, `f64` and the symbolic
-//!   tracer run the very same code.
+//!   tracer run the very same code;
+//! - [`identify`]: inertial-parameter identification from logged data
+//!   (Yamane 2011).
 //!
 //! ```no_run
 //! use tauforge::model::urdf::{load, LoadOptions};
@@ -26,6 +28,7 @@ pub mod cli;
 pub mod config;
 pub mod control;
 pub mod emit;
+pub mod identify;
 pub mod engine;
 pub mod model;
 pub mod trace;
