@@ -236,7 +236,7 @@ pub struct BoundedFit {
 
 /// Truncated pseudo-inverse solve `min ‖M d − r‖` on the directions of `M`
 /// with `σ ≥ σ_max / κ`.
-fn tsvd_solve(
+pub(crate) fn tsvd_solve(
     m: &DMatrix<f64>,
     r: &DVector<f64>,
     max_cond: f64,
@@ -252,6 +252,25 @@ fn tsvd_solve(
         }
     }
     Ok(d)
+}
+
+/// The truncated Gauss–Newton step `min ‖M d − r‖` of the free
+/// sub-problem from the symmetric eigendecomposition of `MᵀM` (eigenvalues
+/// below `λ_max / κ²` dropped, `κ = max_cond`): cheaper than an SVD per
+/// iteration, and only a search direction (the line search and the
+/// convergence test use the exact cost).
+fn gram_solve(m: &DMatrix<f64>, r: &DVector<f64>, max_cond: f64) -> DVector<f64> {
+    let g = m.transpose() * r;
+    let eig = (m.transpose() * m).symmetric_eigen();
+    let lmax = eig.eigenvalues.iter().cloned().fold(0.0, f64::max);
+    let mut d = DVector::zeros(m.ncols());
+    for (k, &l) in eig.eigenvalues.iter().enumerate() {
+        if l > 0.0 && l >= lmax / (max_cond * max_cond) {
+            let vk = eig.eigenvectors.column(k);
+            d += vk * (vk.dot(&g) / l);
+        }
+    }
+    d
 }
 
 /// "Gradient": `min ‖Rφ − β‖²` subject to `lo ≤ φ ≤ hi`, by projected
@@ -313,7 +332,7 @@ pub fn bounded(
                 .map(|&i| f.r.column(i).clone_owned())
                 .collect::<Vec<_>>(),
         );
-        let df = tsvd_solve(&rf, &res, max_cond)?;
+        let df = gram_solve(&rf, &res, max_cond);
         let mut d = DVector::zeros(n);
         for (k, &i) in free.iter().enumerate() {
             d[i] = df[k];

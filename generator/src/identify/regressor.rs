@@ -174,16 +174,13 @@ pub struct Regressor {
     pub fixed: DVector<f64>,
 }
 
-/// Builds the regressor at `(q, v, a)` by RNEA and unit finite differences
-/// in φ (see the module doc). `prior` supplies the inertias held fixed
-/// when the layout omits them.
-pub fn regressor(
+fn check_inputs(
     prior: &Model,
     layout: &ParamLayout,
     q: &[f64],
     v: &[f64],
     a: &[f64],
-) -> Result<Regressor, IdentifyError> {
+) -> Result<(), IdentifyError> {
     check_len("q", q, prior.nq)?;
     check_len("v", v, prior.nv)?;
     check_len("a", a, prior.nv)?;
@@ -194,9 +191,13 @@ pub fn regressor(
             got: layout.nbodies,
         });
     }
-    let mut data = Data::<f64>::new(prior);
-    // φ₀ = 0 for the identified parameters; the others at the prior.
-    let base: Vec<[f64; 10]> = prior
+    Ok(())
+}
+
+/// The base point φ₀ of the differences: zero for the identified
+/// parameters, the prior's values for the others.
+fn base_params(prior: &Model, layout: &ParamLayout) -> Vec<[f64; 10]> {
+    prior
         .bodies
         .iter()
         .map(|b| {
@@ -206,7 +207,23 @@ pub fn regressor(
             }
             p
         })
-        .collect();
+        .collect()
+}
+
+/// The regressor at `(q, v, a)` by RNEA and unit finite differences in φ,
+/// literally: `1 + len φ` full RNEA calls (the reference for
+/// [`regressor`]). `prior` supplies the inertias held fixed when the
+/// layout omits them.
+pub fn regressor_by_differences(
+    prior: &Model,
+    layout: &ParamLayout,
+    q: &[f64],
+    v: &[f64],
+    a: &[f64],
+) -> Result<Regressor, IdentifyError> {
+    check_inputs(prior, layout, q, v, a)?;
+    let mut data = Data::<f64>::new(prior);
+    let base = base_params(prior, layout);
     for (b, p) in base.iter().enumerate() {
         data.inertias[b] = Inertia::from_body(&body_inertia(p));
     }
@@ -224,6 +241,68 @@ pub fn regressor(
             }
         }
         data.inertias[b] = Inertia::from_body(&body_inertia(&base[b]));
+    }
+    if amat.iter().chain(f0.iter()).any(|x| !x.is_finite()) {
+        return Err(IdentifyError::NonFinite("regressor".into()));
+    }
+    Ok(Regressor { a: amat, fixed: f0 })
+}
+
+/// The regressor at `(q, v, a)`: the same unit finite differences as
+/// [`regressor_by_differences`], evaluated without redundant work. The
+/// RNEA forward pass (body velocities and accelerations) does not depend
+/// on φ, and a unit perturbation of body `b`'s parameters changes only
+/// body `b`'s force `f_b = I_k a_b + v_b ×* I_k v_b` (`I_k` the unit
+/// inertia of parameter `k`), which the backward pass carries to `b`'s
+/// ancestors only. So one forward pass, then per parameter the backward
+/// pass along one branch: the difference `RNEA(φ₀ + e_k) − RNEA(φ₀)`
+/// exactly (tested against [`regressor_by_differences`]).
+pub fn regressor(
+    prior: &Model,
+    layout: &ParamLayout,
+    q: &[f64],
+    v: &[f64],
+    a: &[f64],
+) -> Result<Regressor, IdentifyError> {
+    check_inputs(prior, layout, q, v, a)?;
+    let mut data = Data::<f64>::new(prior);
+    let base = base_params(prior, layout);
+    for (b, p) in base.iter().enumerate() {
+        data.inertias[b] = Inertia::from_body(&body_inertia(p));
+    }
+    // Forward pass (and the fixed part) with φ₀.
+    let f0 = DVector::from_column_slice(rnea(prior, &mut data, q, v, a));
+    let mut amat = DMatrix::zeros(prior.nv, layout.len());
+    let mut out = [0.0; 6];
+    for b in 0..layout.nbodies {
+        for k in 0..layout.per_body() {
+            let mut p = [0.0; 10];
+            p[k] = 1.0;
+            let unit = Inertia::<f64>::from_body(&body_inertia(&p));
+            let (vb, ab) = (data.v[b], data.a[b]);
+            let mut f = unit
+                .mul_motion(&ab)
+                .add(&vb.cross_force(&unit.mul_motion(&vb)));
+            let col = b * layout.per_body() + k;
+            let mut cursor = Some(b);
+            while let Some(j) = cursor {
+                let joint = data.joints[j];
+                joint.s_tr_mul(&f, &mut out);
+                let iv = data.idx_v[j];
+                match data.mimic[j] {
+                    None => {
+                        for (r, o) in out.iter().enumerate().take(joint.nv()) {
+                            amat[(iv + r, col)] += o;
+                        }
+                    }
+                    Some((m, _)) => amat[(iv, col)] += m * out[0],
+                }
+                if data.parents[j].is_some() {
+                    f = data.li_m_i[j].act_force(&f);
+                }
+                cursor = data.parents[j];
+            }
+        }
     }
     if amat.iter().chain(f0.iter()).any(|x| !x.is_finite()) {
         return Err(IdentifyError::NonFinite("regressor".into()));
@@ -291,6 +370,20 @@ pub(crate) mod tests {
                     "fixed part must vanish with all parameters"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn regressor_equals_plain_finite_differences() {
+        let model = humanoid();
+        for with_inertia in [false, true] {
+            let layout = ParamLayout::new(&model, with_inertia);
+            let (q, v, a) = random_state(&model, 9);
+            let fast = regressor(&model, &layout, &q, &v, &a).unwrap();
+            let slow = regressor_by_differences(&model, &layout, &q, &v, &a).unwrap();
+            let e = (&fast.a - &slow.a).norm() / slow.a.norm();
+            assert!(e < 1e-12, "{e}");
+            assert!((&fast.fixed - &slow.fixed).norm() <= 1e-12 * (1.0 + slow.fixed.norm()));
         }
     }
 
