@@ -783,4 +783,47 @@ mod tests {
             (&back - &phi).norm()
         );
     }
+
+    #[test]
+    fn estimate_table_marks_negative_mass() {
+        // Two bodies; the first estimate has a negative mass on body 1.
+        let layout = ParamLayout {
+            nbodies: 2,
+            with_inertia: false,
+        };
+        let good = DVector::from_vec(vec![1.0, 0.0, 0.0, 0.0, 2.0, 0.0, 0.0, 0.0]);
+        let mut bad = good.clone();
+        bad[4] = -0.5;
+        assert_eq!(negative_mass(&layout, &bad), Some(1));
+        assert_eq!(negative_mass(&layout, &good), None);
+        let entry = |method, phi: &DVector<f64>, e: f64| Entry {
+            method,
+            symmetric: false,
+            max_cond: 1e3,
+            negative_mass: negative_mass(&layout, phi),
+            phi: phi.clone(),
+            errors: vec![e, 2.0 * e],
+        };
+        let table = ResultsTable {
+            nparams: [8, 8],
+            cond: [1e4, 1e4],
+            max_conds: vec![1e3],
+            entries: vec![
+                entry(Method::LeastSquares, &bad, 0.5),
+                entry(Method::Gradient, &good, 0.25),
+            ],
+        };
+        let md = table.markdown();
+        println!("{md}");
+        let ls: Vec<&str> = md
+            .lines()
+            .filter(|l| l.starts_with("| least square"))
+            .collect();
+        assert_eq!(ls.len(), 2);
+        assert!(ls.iter().all(|l| l.contains("n/a")), "{md}");
+        assert!(
+            md.contains("| gradient | cross validation (1) | 5.000e-1 |"),
+            "{md}"
+        );
+    }
 }
