@@ -12,10 +12,12 @@
 //! - [`estimate`]: "least square" (truncated SVD with a maximum condition
 //!   number) and "gradient" (bounded optimization), with an optional
 //!   left/right symmetry constraint, and the lecture's results table;
+//! - [`log`]: the JSON log format and filtered differentiation;
 //! - [`synthetic`]: a "true" humanoid and constraint-consistent excitation
 //!   with both feet held, for validation.
 
 pub mod estimate;
+pub mod log;
 pub mod partial;
 pub mod regressor;
 pub mod synthetic;
@@ -56,6 +58,14 @@ pub enum IdentifyError {
     /// A linear-algebra step failed.
     #[error("linear algebra: {0}")]
     LinearAlgebra(String),
+    /// A log file is unreadable or inconsistent.
+    #[error("log {file}: {reason}")]
+    Log {
+        /// The file (or source name).
+        file: String,
+        /// What is wrong, naming the sample.
+        reason: String,
+    },
     /// Generating synthetic data failed.
     #[error("synthetic data: {0}")]
     Synthetic(String),
