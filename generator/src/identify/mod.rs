@@ -14,13 +14,15 @@
 //!   left/right symmetry constraint, and the lecture's results table;
 //! - [`log`]: the JSON log format and filtered differentiation;
 //! - [`synthetic`]: a "true" humanoid and constraint-consistent excitation
-//!   with both feet held, for validation.
+//!   with both feet held, for validation;
+//! - [`urdf_write`]: the identified inertials written back into the URDF.
 
 pub mod estimate;
 pub mod log;
 pub mod partial;
 pub mod regressor;
 pub mod synthetic;
+pub mod urdf_write;
 
 /// Why an identification step failed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -64,6 +66,16 @@ pub enum IdentifyError {
         /// The file (or source name).
         file: String,
         /// What is wrong, naming the sample.
+        reason: String,
+    },
+    /// A URDF element could not be read or written.
+    #[error("URDF {file}: {element}: {reason}")]
+    Urdf {
+        /// The file.
+        file: String,
+        /// The element.
+        element: String,
+        /// What is wrong.
         reason: String,
     },
     /// Generating synthetic data failed.
