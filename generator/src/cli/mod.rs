@@ -3,9 +3,11 @@
 //! - `tauforge inspect URDF [--fixed-base] [--couple-mimic] [--lenient] [--json]`
 //! - `tauforge generate INPUT --out DIR [--fixed-base] [--lenient] [--scalar f32|f64] [--frames A,B] [--name NAME]`
 //! - `tauforge eval URDF [--fixed-base] [--couple-mimic] [--lenient] --input SAMPLES.json [--frames A,B]`
+//! - `tauforge identify CAD.urdf --log LOG.json --out IDENTIFIED.urdf [--report report.md] [--max-cond 1e3] [--symmetric] [--half-window 3]`
 
 pub mod eval;
 pub mod generate;
+pub mod identify;
 pub mod inspect;
 
 use clap::{Parser, Subcommand};
@@ -100,6 +102,29 @@ enum Command {
         #[arg(long, value_delimiter = ',')]
         frames: Vec<String>,
     },
+    /// Identify link masses and centres of mass from a log; write an updated URDF.
+    Identify {
+        #[command(flatten)]
+        robot: RobotArgs,
+        /// JSON log (see the README / `identify::log` for the format).
+        #[arg(long)]
+        log: PathBuf,
+        /// The identified URDF to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Markdown report (results table, per-link values).
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Maximum condition number of the estimate.
+        #[arg(long, default_value_t = 1e3)]
+        max_cond: f64,
+        /// Enforce left/right symmetry of paired links.
+        #[arg(long)]
+        symmetric: bool,
+        /// Half window (samples) of the filtered differentiation.
+        #[arg(long, default_value_t = 3)]
+        half_window: usize,
+    },
 }
 
 /// Runs the CLI on `args` (program name first).
@@ -110,7 +135,10 @@ where
 {
     let cli = Cli::try_parse_from(args).map_err(|e| {
         // Help and version are not errors.
-        if matches!(e.kind(), clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion) {
+        if matches!(
+            e.kind(),
+            clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion
+        ) {
             let _ = e.print();
             std::process::exit(0);
         }
@@ -118,9 +146,45 @@ where
     })?;
     match cli.command {
         Command::Inspect { robot, json } => inspect::run(&robot, json),
-        Command::Eval { robot, input, frames } => eval::run(&robot, &input, &frames),
-        Command::Generate { input, out, fixed_base, couple_mimic, lenient, scalar, frames, name } => {
-            let over = generate::Overrides { fixed_base, couple_mimic, lenient, scalar, frames, name };
+        Command::Eval {
+            robot,
+            input,
+            frames,
+        } => eval::run(&robot, &input, &frames),
+        Command::Identify {
+            robot,
+            log,
+            out,
+            report,
+            max_cond,
+            symmetric,
+            half_window,
+        } => {
+            let opts = identify::IdentifyOptions {
+                max_cond,
+                symmetric,
+                half_window,
+            };
+            identify::run(&robot, &log, &out, report.as_deref(), &opts)
+        }
+        Command::Generate {
+            input,
+            out,
+            fixed_base,
+            couple_mimic,
+            lenient,
+            scalar,
+            frames,
+            name,
+        } => {
+            let over = generate::Overrides {
+                fixed_base,
+                couple_mimic,
+                lenient,
+                scalar,
+                frames,
+                name,
+            };
             generate::run(&input, &out, &over)
         }
     }
