@@ -39,24 +39,14 @@ fn rows(flat: &[f64], ncols: usize) -> Vec<Vec<f64>> {
 }
 
 /// Runs `eval` and prints the result.
-pub fn run(
-    robot: &RobotArgs,
-    input: &Path,
-    frames: &[String],
-) -> Result<(), Box<dyn std::error::Error>> {
+pub fn run(robot: &RobotArgs, input: &Path, frames: &[String]) -> Result<(), Box<dyn std::error::Error>> {
     let model = load(&robot.urdf, &robot.load_options())?;
-    let text = std::fs::read_to_string(input)
-        .map_err(|e| format!("{}: cannot read: {e}", input.display()))?;
-    let samples: Samples =
-        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", input.display()))?;
+    let text = std::fs::read_to_string(input).map_err(|e| format!("{}: cannot read: {e}", input.display()))?;
+    let samples: Samples = serde_json::from_str(&text).map_err(|e| format!("{}: {e}", input.display()))?;
     let mut frame_ids = Vec::new();
     for name in frames.iter().filter(|n| !n.is_empty()) {
         let id = model.frame_id(name).ok_or_else(|| {
-            format!(
-                "{}: --frames: no frame named \"{name}\" in robot \"{}\"",
-                robot.urdf.display(),
-                model.name
-            )
+            format!("{}: --frames: no frame named \"{name}\" in robot \"{}\"", robot.urdf.display(), model.name)
         })?;
         frame_ids.push((name.clone(), id));
     }
@@ -66,10 +56,7 @@ pub fn run(
     let mut jac = vec![0.0; 6 * nv];
     for (k, s) in samples.samples.iter().enumerate() {
         let bad = |what: &str, got: usize, want: usize| {
-            format!(
-                "{}: samples[{k}].{what}: has {got} values, the robot needs {want}",
-                input.display()
-            )
+            format!("{}: samples[{k}].{what}: has {got} values, the robot needs {want}", input.display())
         };
         if s.q.len() != model.nq {
             return Err(bad("q", s.q.len(), model.nq).into());

@@ -123,11 +123,7 @@ pub fn run(input: &Path, out: &Path, over: &Overrides) -> Result<(), Box<dyn std
                     "    IK correction {:<20} {:+.3e} rad{}",
                     c.name,
                     c.delta,
-                    if c.within_limits {
-                        ""
-                    } else {
-                        " (OUTSIDE its URDF limits)"
-                    }
+                    if c.within_limits { "" } else { " (OUTSIDE its URDF limits)" }
                 );
             }
             for c in &d.cop {
@@ -138,11 +134,7 @@ pub fn run(input: &Path, out: &Path, over: &Overrides) -> Result<(), Box<dyn std
                     c.cop[1],
                     c.fz,
                     c.margin,
-                    if c.inside && c.unilateral {
-                        ""
-                    } else {
-                        " — OUTSIDE the sole or pulling: not a physical equilibrium"
-                    }
+                    if c.inside && c.unilateral { "" } else { " — OUTSIDE the sole or pulling: not a physical equilibrium" }
                 );
             }
         }

@@ -135,10 +135,7 @@ where
 {
     let cli = Cli::try_parse_from(args).map_err(|e| {
         // Help and version are not errors.
-        if matches!(
-            e.kind(),
-            clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion
-        ) {
+        if matches!(e.kind(), clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion) {
             let _ = e.print();
             std::process::exit(0);
         }
@@ -146,45 +143,13 @@ where
     })?;
     match cli.command {
         Command::Inspect { robot, json } => inspect::run(&robot, json),
-        Command::Eval {
-            robot,
-            input,
-            frames,
-        } => eval::run(&robot, &input, &frames),
-        Command::Identify {
-            robot,
-            log,
-            out,
-            report,
-            max_cond,
-            symmetric,
-            half_window,
-        } => {
-            let opts = identify::IdentifyOptions {
-                max_cond,
-                symmetric,
-                half_window,
-            };
+        Command::Eval { robot, input, frames } => eval::run(&robot, &input, &frames),
+        Command::Identify { robot, log, out, report, max_cond, symmetric, half_window } => {
+            let opts = identify::IdentifyOptions { max_cond, symmetric, half_window };
             identify::run(&robot, &log, &out, report.as_deref(), &opts)
         }
-        Command::Generate {
-            input,
-            out,
-            fixed_base,
-            couple_mimic,
-            lenient,
-            scalar,
-            frames,
-            name,
-        } => {
-            let over = generate::Overrides {
-                fixed_base,
-                couple_mimic,
-                lenient,
-                scalar,
-                frames,
-                name,
-            };
+        Command::Generate { input, out, fixed_base, couple_mimic, lenient, scalar, frames, name } => {
+            let over = generate::Overrides { fixed_base, couple_mimic, lenient, scalar, frames, name };
             generate::run(&input, &out, &over)
         }
     }
