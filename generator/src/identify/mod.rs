@@ -12,11 +12,14 @@
 //! - [`estimate`]: "least square" (truncated SVD with a maximum condition
 //!   number) and "gradient" (bounded optimization), with an optional
 //!   left/right symmetry constraint, and the lecture's results table;
+//! - [`calibration`]: joint-angle offsets from IMU and feet-flat,
+//!   feet-parallel constraints;
 //! - [`log`]: the JSON log format and filtered differentiation;
 //! - [`synthetic`]: a "true" humanoid and constraint-consistent excitation
 //!   with both feet held, for validation;
 //! - [`urdf_write`]: the identified inertials written back into the URDF.
 
+pub mod calibration;
 pub mod estimate;
 pub mod log;
 pub mod partial;
