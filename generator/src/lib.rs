@@ -9,6 +9,8 @@
 //!   tracer run the very same code;
 //! - [`reduce`]: automatic model reduction (Yamane 2012): `k`-DoF models
 //!   from the constrained inverse inertia `Φ₀`, their stiffness and LQR.
+//! - [`identify`]: inertial-parameter identification from logged data
+//!   (Yamane 2011).
 //!
 //! ```no_run
 //! use tauforge::model::urdf::{load, LoadOptions};
@@ -28,6 +30,7 @@ pub mod cli;
 pub mod config;
 pub mod control;
 pub mod emit;
+pub mod identify;
 pub mod engine;
 pub mod model;
 pub mod reduce;
