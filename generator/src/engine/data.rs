@@ -67,6 +67,17 @@ fn is_identity(p: &Pose) -> bool {
 }
 
 impl<T: Scalar> Data<T> {
+    /// Replaces body `b`'s inertia in both forms the algorithms read: the
+    /// spatial one (CRBA, CoM, A_G) and the centre-of-mass one (RNEA).
+    /// For identification, which perturbs the parameters φ; `inertia` must
+    /// have a positive mass or `h = 0` for the RNEA form to be exact.
+    pub fn set_inertia(&mut self, b: usize, inertia: &crate::model::BodyInertia) {
+        if let (Some(s), Some(c)) = (self.inertias.get_mut(b), self.com_inertias.get_mut(b)) {
+            *s = Inertia::from_body(inertia);
+            *c = ComInertia::from_body(inertia);
+        }
+    }
+
     /// Builds the workspace, casting every model constant to `T`.
     pub fn new(model: &Model) -> Self {
         let nb = model.bodies.len();

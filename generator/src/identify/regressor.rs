@@ -225,22 +225,32 @@ pub fn regressor_by_differences(
     let mut data = Data::<f64>::new(prior);
     let base = base_params(prior, layout);
     for (b, p) in base.iter().enumerate() {
-        data.inertias[b] = Inertia::from_body(&body_inertia(p));
+        data.set_inertia(b, &body_inertia(p));
     }
     let f0 = DVector::from_column_slice(rnea(prior, &mut data, q, v, a));
     let mut amat = DMatrix::zeros(prior.nv, layout.len());
     for b in 0..layout.nbodies {
+        // The RNEA evaluates body forces in centre-of-mass form, exact for
+        // a positive mass: around a massless body, difference between
+        // φ₀ + e_m and φ₀ + e_m + e_k instead (the same column: F is
+        // linear in φ).
+        let mut lo = base[b];
+        if !(lo[0] > 0.0) {
+            lo[0] += 1.0;
+        }
+        data.set_inertia(b, &body_inertia(&lo));
+        let f_lo = rnea(prior, &mut data, q, v, a).to_vec();
         for k in 0..layout.per_body() {
-            let mut p = base[b];
+            let mut p = lo;
             p[k] += 1.0; // unit perturbation: exact, F is linear in φ
-            data.inertias[b] = Inertia::from_body(&body_inertia(&p));
+            data.set_inertia(b, &body_inertia(&p));
             let f = rnea(prior, &mut data, q, v, a);
             let col = b * layout.per_body() + k;
             for r in 0..prior.nv {
-                amat[(r, col)] = f[r] - f0[r];
+                amat[(r, col)] = f[r] - f_lo[r];
             }
         }
-        data.inertias[b] = Inertia::from_body(&body_inertia(&base[b]));
+        data.set_inertia(b, &body_inertia(&base[b]));
     }
     if amat.iter().chain(f0.iter()).any(|x| !x.is_finite()) {
         return Err(IdentifyError::NonFinite("regressor".into()));
@@ -268,7 +278,7 @@ pub fn regressor(
     let mut data = Data::<f64>::new(prior);
     let base = base_params(prior, layout);
     for (b, p) in base.iter().enumerate() {
-        data.inertias[b] = Inertia::from_body(&body_inertia(p));
+        data.set_inertia(b, &body_inertia(p));
     }
     // Forward pass (and the fixed part) with φ₀.
     let f0 = DVector::from_column_slice(rnea(prior, &mut data, q, v, a));
