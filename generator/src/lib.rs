@@ -31,6 +31,7 @@ pub mod emit;
 pub mod engine;
 pub mod model;
 pub mod reduce;
+pub mod sim;
 pub mod trace;
 pub mod verify;
 

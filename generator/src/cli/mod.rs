@@ -2,11 +2,13 @@
 //!
 //! - `tauforge inspect URDF [--fixed-base] [--couple-mimic] [--lenient] [--json]`
 //! - `tauforge generate INPUT --out DIR [--fixed-base] [--lenient] [--scalar f32|f64] [--frames A,B] [--name NAME]`
+//! - `tauforge simulate CONFIG --scenario NAME [--controller NAME] [--json]`
 //! - `tauforge eval URDF [--fixed-base] [--couple-mimic] [--lenient] --input SAMPLES.json [--frames A,B]`
 
 pub mod eval;
 pub mod generate;
 pub mod inspect;
+pub mod simulate;
 
 use clap::{Parser, Subcommand};
 use std::ffi::OsString;
@@ -100,6 +102,38 @@ enum Command {
         #[arg(long, value_delimiter = ',')]
         frames: Vec<String>,
     },
+    /// Push the robot in the nonlinear simulator under a designed controller.
+    Simulate {
+        /// A TOML config with a [controller] table and sole corners.
+        config: PathBuf,
+        /// push-back, push-back-150, push-front, push-side or push-shoulder.
+        #[arg(long)]
+        scenario: String,
+        /// lqr, pd, or a [[reduced]] name.
+        #[arg(long, default_value = "lqr")]
+        controller: String,
+        /// Gain-table pose (default: the first).
+        #[arg(long)]
+        pose: Option<String>,
+        /// Push force (N), overriding the scenario's.
+        #[arg(long)]
+        force: Option<f64>,
+        /// Also bisect the largest rejected force (1 N resolution).
+        #[arg(long)]
+        max: bool,
+        /// Integration step (s).
+        #[arg(long, default_value_t = 5e-4)]
+        dt: f64,
+        /// Apply each tick's torque one tick late.
+        #[arg(long)]
+        delay: bool,
+        /// Sensor noise std on joint positions (rad; velocities 10×), seeded.
+        #[arg(long)]
+        noise: Option<f64>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// Runs the CLI on `args` (program name first).
@@ -118,6 +152,9 @@ where
     })?;
     match cli.command {
         Command::Inspect { robot, json } => inspect::run(&robot, json),
+        Command::Simulate { config, scenario, controller, pose, force, max, dt, delay, noise, json } => {
+            simulate::run(&config, &simulate::SimulateArgs { scenario, controller, pose, force, max, dt, delay, noise, json })
+        }
         Command::Eval { robot, input, frames } => eval::run(&robot, &input, &frames),
         Command::Generate { input, out, fixed_base, couple_mimic, lenient, scalar, frames, name } => {
             let over = generate::Overrides { fixed_base, couple_mimic, lenient, scalar, frames, name };

@@ -1,0 +1,90 @@
+//! `tauforge simulate CONFIG --scenario NAME [--controller NAME] [--json]`:
+//! designs the config's controller, settles the robot at the first pose
+//! (or `--pose`), pushes it and prints the outcome, the peak CoM error and
+//! the simulated-time / wall-time ratio. `--max` also bisects the largest
+//! rejected force and compares its impulse with the capture-point bound.
+
+use crate::config::Config;
+use crate::sim::controllers::{names, policy};
+use crate::sim::integrator::{Noise, SimOptions};
+use crate::sim::scenario::{capture_bound, feet_of, scenario, Bench, SCENARIOS};
+use serde_json::json;
+use std::path::Path;
+
+/// Options of `simulate`.
+#[derive(Clone, Debug)]
+pub struct SimulateArgs {
+    /// Scenario name.
+    pub scenario: String,
+    /// Controller name.
+    pub controller: String,
+    /// Pose (default: the first of the table).
+    pub pose: Option<String>,
+    /// Force override (N).
+    pub force: Option<f64>,
+    /// Bisect the largest rejected force.
+    pub max: bool,
+    /// Integration step (s).
+    pub dt: f64,
+    /// One-tick delay.
+    pub delay: bool,
+    /// Sensor noise standard deviation on joint positions (rad); velocities get 10×.
+    pub noise: Option<f64>,
+    /// JSON output.
+    pub json: bool,
+}
+
+/// Runs `simulate`.
+pub fn run(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Error>> {
+    let s = scenario(&a.scenario).ok_or_else(|| {
+        format!("--scenario {}: unknown (known: {})", a.scenario, SCENARIOS.iter().map(|s| s.name).collect::<Vec<_>>().join(", "))
+    })?;
+    let cfg = Config::from_toml_file(config)?;
+    let model = cfg.load_model()?;
+    let c = cfg.design_controller(&model)?.ok_or_else(|| format!("{}: no [controller] table", config.display()))?;
+    let entry = match &a.pose {
+        Some(p) => c.schedule.entries.iter().find(|e| &e.pose == p).ok_or_else(|| format!("--pose {p}: not in the gain table"))?,
+        None => c.schedule.entries.first().ok_or("empty gain table")?,
+    };
+    let pol = policy(&model, &c, &a.controller, &entry.pose).map_err(|e| format!("--controller {}: {e} (known: {})", a.controller, names(&c).join(", ")))?;
+    let feet = feet_of(&c, entry.set)?;
+    let opts = SimOptions {
+        dt: a.dt,
+        delay: a.delay,
+        noise: a.noise.map(|q| Noise { q, v: 10.0 * q, seed: 1 }),
+        ..SimOptions::default()
+    };
+    let bench = Bench::new(&model, &entry.q0, feet.clone(), opts, pol)?;
+    let force = a.force.unwrap_or(s.force);
+    let r = bench.run(s, force)?;
+    let rtf = r.sim_time / (r.wall_time + bench.settle_wall).max(1e-12);
+    let cp = capture_bound(&model, &entry.q0, &feet, s.direction);
+    let max = if a.max {
+        let (f, runs) = bench.max_rejected_force(s, 1.0)?;
+        Some((f, runs))
+    } else {
+        None
+    };
+    if a.json {
+        let mut v = json!({
+            "scenario": s, "controller": a.controller, "pose": entry.pose, "force": force,
+            "impulse": force * s.duration, "report": r, "real_time_factor": rtf,
+            "capture_bound": cp, "dt": a.dt, "contact": {
+                "k": opts.contact.k, "d": opts.contact.d, "kt": opts.contact.kt, "dt": opts.contact.dt, "mu": opts.contact.mu },
+        });
+        if let Some((f, runs)) = max {
+            v["max_rejected"] = json!({ "force": f, "impulse": f * s.duration, "fraction_of_jcp": f * s.duration / cp.impulse, "runs": runs });
+        }
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!("scenario {} ({:.0} N × {:.2} s = {:.1} N·s at {}), controller {}, pose {}", s.name, force, s.duration, force * s.duration, s.link, a.controller, entry.pose);
+        println!("outcome: {:?}", r.outcome);
+        println!("peak CoM error: {:.2} mm, final {:.2} mm", r.peak_com_error * 1e3, r.final_com_error * 1e3);
+        println!("simulated {:.2} s in {:.2} s wall: {:.1}× real time", r.sim_time, r.wall_time + bench.settle_wall, rtf);
+        println!("capture-point bound: J_cp = m·ω·d = {:.1} kg · {:.2} /s · {:.3} m = {:.1} N·s", cp.mass, cp.omega, cp.d, cp.impulse);
+        if let Some((f, runs)) = max {
+            println!("largest rejected: {:.0} N → {:.1} N·s = {:.2} J_cp ({runs} runs)", f, f * s.duration, f * s.duration / cp.impulse);
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,125 @@
+//! The controllers under test, as simulator [`Policy`]s:
+//!
+//! - `lqr`: the full whole-body LQR, [`EngineController`] (the engine-side
+//!   law, bit-identical to the emitted crate's `step`) at one gain-table
+//!   entry;
+//! - a reduced controller by its config name (`k2`, `k5`):
+//!   [`EngineReduced`], likewise bit-identical to the emitted crate;
+//! - `pd`: the diagonal-PD baseline, τ = τ₀ − K_pp,ii·δθ_i − K_pv,ii·θ̇_i with
+//!   the gains the diagonal of the same LQR gain's joint columns (Mason
+//!   2014's baseline), saturated at the same effort limits.
+//!
+//! A safe-torque-off status of the law is an error: the simulator stops.
+
+use super::integrator::Policy;
+use crate::config::Controller;
+use crate::control::law::EngineController;
+use crate::engine::configuration::difference;
+use crate::model::Model;
+use crate::reduce::law::EngineReduced;
+use tauforge_runtime::control::Status;
+
+/// A policy the benchmark can clone per run.
+#[derive(Clone, Debug)]
+pub enum SimPolicy<'m> {
+    /// The full LQR at a gain-table entry.
+    Lqr {
+        /// The law.
+        law: EngineController<f64>,
+        /// Contact set.
+        set: u16,
+        /// Scheduling value.
+        schedule: f64,
+    },
+    /// A reduced controller.
+    Reduced(EngineReduced<f64>),
+    /// Diagonal PD about (q₀, τ₀).
+    Pd {
+        /// The model (for q ⊖ q₀).
+        model: &'m Model,
+        /// q₀.
+        q0: Vec<f64>,
+        /// τ₀.
+        tau0: Vec<f64>,
+        /// Position gains (NU).
+        kp: Vec<f64>,
+        /// Velocity gains (NU).
+        kd: Vec<f64>,
+        /// Effort limits (NU; 0: none).
+        limit: Vec<f64>,
+    },
+}
+
+fn status(s: Status) -> Result<(), String> {
+    match s {
+        Status::Ok | Status::Saturated => Ok(()),
+        other => Err(format!("{other:?}")),
+    }
+}
+
+impl Policy for SimPolicy<'_> {
+    fn tau(&mut self, q: &[f64], v: &[f64], tau: &mut [f64]) -> Result<(), String> {
+        match self {
+            SimPolicy::Lqr { law, set, schedule } => status(law.step(*set, *schedule, q, v, tau).map_err(|e| format!("{e:?}"))?),
+            SimPolicy::Reduced(law) => status(law.step(q, v, tau).map_err(|e| format!("{e:?}"))?),
+            SimPolicy::Pd { model, q0, tau0, kp, kd, limit } => {
+                let x = difference(model, q0, q);
+                for i in 0..tau.len() {
+                    let mut t = tau0[i] - kp[i] * x[6 + i] - kd[i] * v[6 + i];
+                    if limit[i] > 0.0 {
+                        t = t.clamp(-limit[i], limit[i]);
+                    }
+                    tau[i] = t;
+                }
+                if tau.iter().all(|t| t.is_finite()) {
+                    Ok(())
+                } else {
+                    Err("non-finite torque".into())
+                }
+            }
+        }
+    }
+}
+
+/// The controller names [`policy`] knows for `c`: `lqr`, `pd`, then the
+/// reduced controllers.
+pub fn names(c: &Controller) -> Vec<String> {
+    let mut v = vec!["lqr".to_string(), "pd".to_string()];
+    v.extend(c.reduced.iter().map(|r| r.name.clone()));
+    v
+}
+
+/// The policy `name` about pose `pose` of `c` (designed for `model`).
+pub fn policy<'m>(model: &'m Model, c: &Controller, name: &str, pose: &str) -> Result<SimPolicy<'m>, String> {
+    let entry = c
+        .schedule
+        .entries
+        .iter()
+        .find(|e| e.pose == pose)
+        .ok_or_else(|| format!("no pose \"{pose}\" in the gain table"))?;
+    let nv = model.nv;
+    match name {
+        "lqr" => Ok(SimPolicy::Lqr { law: EngineController::new(model, &c.schedule), set: entry.set as u16, schedule: entry.schedule }),
+        "pd" => {
+            let nu = nv - 6;
+            Ok(SimPolicy::Pd {
+                model,
+                q0: entry.q0.clone(),
+                tau0: entry.tau0.clone(),
+                kp: (0..nu).map(|i| entry.k[(i, 6 + i)]).collect(),
+                kd: (0..nu).map(|i| entry.k[(i, nv + 6 + i)]).collect(),
+                limit: c.schedule.effort_limit.clone(),
+            })
+        }
+        _ => {
+            let (i, d) = c
+                .reduced
+                .iter()
+                .enumerate()
+                .find(|(_, r)| r.name == name)
+                .ok_or_else(|| format!("no controller \"{name}\" (known: {})", names(c).join(", ")))?;
+            let joint_pd = c.resolved.reduced.get(i).and_then(|r| r.options.joint_pd);
+            Ok(SimPolicy::Reduced(EngineReduced::new(model, &d.controller, joint_pd, &c.schedule.effort_limit)))
+        }
+    }
+}

@@ -1,0 +1,13 @@
+//! The nonlinear simulator and the push-recovery benchmark (issue 6).
+//!
+//! One algorithm per file, each with tests of the same name:
+//! [`contact`] (compliant sole-corner contact with Coulomb friction),
+//! [`integrator`] (full floating-base dynamics, semi-implicit Euler on the
+//! manifold, controller at 1 kHz with a zero-order hold), [`controllers`]
+//! (the policies under test), [`scenario`] (pushes, outcome detector,
+//! bisection, capture-point bound).
+
+pub mod contact;
+pub mod controllers;
+pub mod integrator;
+pub mod scenario;

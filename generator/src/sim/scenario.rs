@@ -1,0 +1,435 @@
+//! Push scenarios, the outcome detector, the bisection for the largest
+//! rejected push and the capture-point bound.
+//!
+//! **Run.** The robot starts at the nominal pose q₀ at rest, settles for
+//! [`SETTLE`] under the controller, is pushed, and is watched for
+//! [`RECOVERY_WINDOW`] after the push ends.
+//!
+//! **Fall** (any of, checked every step):
+//! - the CoP of a loaded foot (normal load > 2 % of the weight) sits within
+//!   [`COP_EDGE`] of its sole edge for more than [`EDGE_TIME`] (the foot is
+//!   rolling about the edge);
+//! - a sole origin lifts or slides more than [`FOOT_MOTION`] from where it
+//!   started;
+//! - the base tilts more than [`MAX_TILT`].
+//!
+//! **Recovered:** no fall, and at the end of the window the CoM is within
+//! [`COM_TOL`] of the nominal CoM (that of q₀) and ‖θ̇‖∞ < [`JOINT_RATE_TOL`].
+//! Otherwise **NotRecovered**.
+
+use super::controllers::SimPolicy;
+use super::integrator::{Foot, Push, Sim, SimError, SimOptions};
+use crate::engine::com::center_of_mass;
+use crate::engine::kinematics::frames_forward_kinematics;
+use crate::engine::Data;
+use crate::model::Model;
+use serde::Serialize;
+
+/// Settling time before the push (s).
+pub const SETTLE: f64 = 0.5;
+/// Window after the push in which the robot must recover (s).
+pub const RECOVERY_WINDOW: f64 = 3.0;
+/// CoP margin counted as "on the edge" (m).
+pub const COP_EDGE: f64 = 1e-3;
+/// Longest time the CoP may sit on an edge (s).
+pub const EDGE_TIME: f64 = 0.02;
+/// Largest sole lift or slide (m).
+pub const FOOT_MOTION: f64 = 0.01;
+/// Largest base tilt (rad): 30°.
+pub const MAX_TILT: f64 = 30.0 * core::f64::consts::PI / 180.0;
+/// CoM tolerance of recovery (m).
+pub const COM_TOL: f64 = 0.01;
+/// Joint-rate tolerance of recovery (rad/s).
+pub const JOINT_RATE_TOL: f64 = 0.05;
+
+/// A named push.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Scenario {
+    /// Name.
+    pub name: &'static str,
+    /// Link (frame) pushed.
+    pub link: &'static str,
+    /// Point in the link frame (m).
+    pub point: [f64; 3],
+    /// Unit direction of the force, world.
+    pub direction: [f64; 3],
+    /// Force magnitude (N).
+    pub force: f64,
+    /// Duration (s).
+    pub duration: f64,
+}
+
+/// The named scenarios. Points are on humanoid38's torso (origin at the
+/// waist, x forward, z up; the trunk is ≈ 0.44 m tall and ≈ 0.2 m deep) and
+/// at the right shoulder joint; other robots need links of the same name.
+pub const SCENARIOS: &[Scenario] = &[
+    Scenario { name: "push-back", link: "torso", point: [-0.1, 0.0, 0.3], direction: [1.0, 0.0, 0.0], force: 200.0, duration: 0.1 },
+    Scenario { name: "push-back-150", link: "torso", point: [-0.1, 0.0, 0.3], direction: [1.0, 0.0, 0.0], force: 150.0, duration: 0.1 },
+    Scenario { name: "push-front", link: "torso", point: [0.1, 0.0, 0.3], direction: [-1.0, 0.0, 0.0], force: 150.0, duration: 0.1 },
+    Scenario { name: "push-side", link: "torso", point: [0.0, 0.15, 0.3], direction: [0.0, -1.0, 0.0], force: 150.0, duration: 0.1 },
+    Scenario {
+        name: "push-shoulder",
+        link: "r_shoulder_pitch_link",
+        point: [-0.05, 0.0, 0.0],
+        direction: [1.0, 0.0, 0.0],
+        force: 200.0,
+        duration: 0.1,
+    },
+];
+
+/// The scenario called `name`.
+pub fn scenario(name: &str) -> Option<&'static Scenario> {
+    SCENARIOS.iter().find(|s| s.name == name)
+}
+
+/// How a run ended.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[serde(tag = "outcome")]
+pub enum Outcome {
+    /// Fell at `t` (s after the push start), for `reason`.
+    Fall {
+        /// Time after the push start (s).
+        t: f64,
+        /// Which criterion.
+        reason: String,
+    },
+    /// Recovered.
+    Recovered,
+    /// No fall, but not back within tolerance in the window.
+    NotRecovered {
+        /// Final CoM error (m).
+        com_error: f64,
+        /// Final ‖θ̇‖∞ (rad/s).
+        joint_rate: f64,
+    },
+}
+
+/// One run's report.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunReport {
+    /// Outcome.
+    pub outcome: Outcome,
+    /// Peak ‖c − c_nom‖ (m).
+    pub peak_com_error: f64,
+    /// Final ‖c − c_nom‖ (m).
+    pub final_com_error: f64,
+    /// Simulated time (s), settling included.
+    pub sim_time: f64,
+    /// Wall time (s).
+    pub wall_time: f64,
+    /// CoM error against time after the push start: (t, ‖c − c_nom‖).
+    #[serde(skip)]
+    pub com_trace: Vec<(f64, f64)>,
+}
+
+/// The sole frames and corners of the contacts of `set`, from the
+/// controller's resolved contacts.
+pub fn feet_of(c: &crate::config::Controller, set: usize) -> Result<Vec<Foot>, String> {
+    let idx = &c.resolved.sets.get(set).ok_or_else(|| format!("no contact set {set}"))?.1;
+    idx.iter()
+        .map(|&i| {
+            let rc = &c.resolved.contacts[i];
+            if rc.corners.len() < 3 {
+                return Err(format!("contact \"{}\": the simulator needs its sole corners ([[contacts]] corners)", rc.name));
+            }
+            Ok(Foot { name: rc.name.clone(), frame: rc.contact.frame(), corners: rc.corners.clone() })
+        })
+        .collect()
+}
+
+/// Signed distance of 2-D point `p` to the boundary of the convex polygon
+/// `poly` (any orientation): positive inside.
+pub fn polygon_margin(poly: &[[f64; 2]], p: [f64; 2]) -> f64 {
+    let n = poly.len();
+    let c = poly.iter().fold([0.0, 0.0], |a, x| [a[0] + x[0] / n as f64, a[1] + x[1] / n as f64]);
+    let mut m = f64::INFINITY;
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        let e = [b[0] - a[0], b[1] - a[1]];
+        let len = (e[0] * e[0] + e[1] * e[1]).sqrt();
+        if len == 0.0 {
+            continue;
+        }
+        let mut nrm = [-e[1] / len, e[0] / len];
+        if nrm[0] * (c[0] - a[0]) + nrm[1] * (c[1] - a[1]) < 0.0 {
+            nrm = [-nrm[0], -nrm[1]];
+        }
+        m = m.min(nrm[0] * (p[0] - a[0]) + nrm[1] * (p[1] - a[1]));
+    }
+    m
+}
+
+/// Convex hull (counter-clockwise, Andrew's monotone chain).
+pub fn convex_hull(points: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    let mut p = points.to_vec();
+    p.sort_by(|a, b| a[0].total_cmp(&b[0]).then(a[1].total_cmp(&b[1])));
+    p.dedup();
+    if p.len() < 3 {
+        return p;
+    }
+    let cross = |o: [f64; 2], a: [f64; 2], b: [f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
+    let mut h: Vec<[f64; 2]> = Vec::new();
+    for pass in 0..2 {
+        let start = h.len();
+        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
+        for &x in iter {
+            while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], x) <= 0.0 {
+                h.pop();
+            }
+            h.push(x);
+        }
+        h.pop();
+    }
+    h
+}
+
+/// The capture-point bound of a push in `direction` at `q0`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CaptureBound {
+    /// J_cp = m·ω·d (N·s).
+    pub impulse: f64,
+    /// Mass (kg).
+    pub mass: f64,
+    /// ω = √(g / z_com) (1/s).
+    pub omega: f64,
+    /// Distance from the CoM's ground projection to the support-polygon
+    /// edge along the push (m).
+    pub d: f64,
+}
+
+/// J_cp = m·ω·d: the impulse that puts the instantaneous capture point
+/// (linear inverted pendulum, CoM at rest) on the support-polygon edge.
+pub fn capture_bound(model: &Model, q0: &[f64], feet: &[Foot], direction: [f64; 3]) -> CaptureBound {
+    let mut data = Data::<f64>::new(model);
+    let c = center_of_mass(model, &mut data, q0);
+    let mass = data.mass;
+    frames_forward_kinematics(model, &mut data, q0);
+    let pts: Vec<[f64; 2]> =
+        feet.iter().flat_map(|f| f.corners.iter().map(move |k| (f.frame, *k))).map(|(fr, k)| {
+            let p = data.o_m_f[fr].act_point(&k);
+            [p[0], p[1]]
+        }).collect();
+    let hull = convex_hull(&pts);
+    let g = (model.gravity[0].powi(2) + model.gravity[1].powi(2) + model.gravity[2].powi(2)).sqrt();
+    let z = c[2] - pts.iter().map(|_| 0.0).fold(0.0, f64::max);
+    let omega = (g / z).sqrt();
+    // Ray c + s·u against each hull edge; the nearest exit.
+    let n = (direction[0].powi(2) + direction[1].powi(2)).sqrt();
+    let u = [direction[0] / n, direction[1] / n];
+    let mut d = f64::INFINITY;
+    for i in 0..hull.len() {
+        let (a, b) = (hull[i], hull[(i + 1) % hull.len()]);
+        let e = [b[0] - a[0], b[1] - a[1]];
+        let den = u[0] * e[1] - u[1] * e[0];
+        if den.abs() < 1e-15 {
+            continue;
+        }
+        let w = [a[0] - c[0], a[1] - c[1]];
+        let s = (w[0] * e[1] - w[1] * e[0]) / den;
+        let r = (w[0] * u[1] - w[1] * u[0]) / den;
+        if s >= 0.0 && (-1e-12..=1.0 + 1e-12).contains(&r) {
+            d = d.min(s);
+        }
+    }
+    CaptureBound { impulse: mass * omega * d, mass, omega, d }
+}
+
+/// A settled robot ready to be pushed: the simulator after [`SETTLE`] and
+/// the nominal references.
+#[derive(Clone, Debug)]
+pub struct Bench<'m> {
+    /// The settled simulator.
+    pub sim: Sim<'m>,
+    /// The policy (cloned per run).
+    pub policy: SimPolicy<'m>,
+    /// Nominal CoM (that of q₀).
+    pub com_nominal: [f64; 3],
+    /// Sole origins at q₀.
+    pub soles0: Vec<[f64; 3]>,
+    /// Sole corner polygons in their frames (x, y).
+    pub polygons: Vec<Vec<[f64; 2]>>,
+    /// Robot weight (N).
+    pub weight: f64,
+    /// Wall time of the settling (s).
+    pub settle_wall: f64,
+}
+
+impl<'m> Bench<'m> {
+    /// Starts at q₀ at rest and settles for [`SETTLE`] under `policy`.
+    pub fn new(model: &'m Model, q0: &[f64], feet: Vec<Foot>, opts: SimOptions, policy: SimPolicy<'m>) -> Result<Self, SimError> {
+        let t0 = std::time::Instant::now();
+        let mut data = Data::<f64>::new(model);
+        let com_nominal = center_of_mass(model, &mut data, q0);
+        let weight = data.mass * (model.gravity[2].abs());
+        frames_forward_kinematics(model, &mut data, q0);
+        let soles0 = feet.iter().map(|f| data.o_m_f[f.frame].trans).collect();
+        let polygons = feet.iter().map(|f| f.corners.iter().map(|c| [c[0], c[1]]).collect()).collect();
+        let mut sim = Sim::new(model, q0.to_vec(), vec![0.0; model.nv], feet, opts)?;
+        let mut pol = policy.clone();
+        sim.run_until(SETTLE, &mut pol, |_| true)?;
+        Ok(Bench { sim, policy, com_nominal, soles0, polygons, weight, settle_wall: t0.elapsed().as_secs_f64() })
+    }
+
+    /// Pushes with scenario `s` at `force` N (its direction, point,
+    /// duration) and watches for the window.
+    pub fn run(&self, s: &Scenario, force: f64) -> Result<RunReport, SimError> {
+        let t0 = std::time::Instant::now();
+        let mut sim = self.sim.clone();
+        let model = sim.model();
+        let frame = model.frame_id(s.link).ok_or_else(|| SimError::Setup(format!("scenario {}: no link \"{}\"", s.name, s.link)))?;
+        let start = sim.t;
+        sim.pushes.push(Push {
+            frame,
+            point: s.point,
+            force: [force * s.direction[0], force * s.direction[1], force * s.direction[2]],
+            start,
+            duration: s.duration,
+        });
+        let mut policy = self.policy.clone();
+        let mut edge_since: Vec<Option<f64>> = vec![None; sim.feet.len()];
+        let mut fall: Option<(f64, String)> = None;
+        let mut peak = 0.0f64;
+        let mut trace = Vec::new();
+        let end = start + s.duration + RECOVERY_WINDOW;
+        let nominal = self.com_nominal;
+        let err = |c: [f64; 3]| ((c[0] - nominal[0]).powi(2) + (c[1] - nominal[1]).powi(2) + (c[2] - nominal[2]).powi(2)).sqrt();
+        let mut k = 0u64;
+        let every = (sim.opts.control_dt / sim.opts.dt).round().max(1.0) as u64;
+        let mut check = |sim: &Sim<'m>| -> bool {
+            let t = sim.t;
+            // Base tilt: the base z axis against the world's.
+            let (x, y) = (sim.q[3], sim.q[4]);
+            let r22 = 1.0 - 2.0 * (x * x + y * y);
+            if r22 < MAX_TILT.cos() {
+                fall = Some((t - start, format!("base tilt {:.1}°", r22.clamp(-1.0, 1.0).acos().to_degrees())));
+                return false;
+            }
+            for (fi, sole) in sim.info.soles.iter().enumerate() {
+                let d = [sole.trans[0] - self.soles0[fi][0], sole.trans[1] - self.soles0[fi][1], sole.trans[2] - self.soles0[fi][2]];
+                let slide = (d[0] * d[0] + d[1] * d[1]).sqrt();
+                if d[2] > FOOT_MOTION || slide > FOOT_MOTION {
+                    fall = Some((t - start, format!("{} lifted {:.1} mm / slid {:.1} mm", sim.feet[fi].name, d[2] * 1e3, slide * 1e3)));
+                    return false;
+                }
+                let fs = &sim.info.forces[fi];
+                let total: f64 = fs.iter().map(|f| f[2]).sum();
+                let on_edge = if total > 0.02 * self.weight {
+                    let corners = &sim.feet[fi].corners;
+                    let mut cop = [0.0, 0.0];
+                    for (f, c) in fs.iter().zip(corners) {
+                        cop[0] += f[2] * c[0] / total;
+                        cop[1] += f[2] * c[1] / total;
+                    }
+                    polygon_margin(&self.polygons[fi], cop) <= COP_EDGE
+                } else {
+                    false
+                };
+                match (on_edge, edge_since[fi]) {
+                    (true, None) => edge_since[fi] = Some(t),
+                    (true, Some(t1)) if t - t1 > EDGE_TIME => {
+                        fall = Some((t - start, format!("CoP on the edge of {} for > {} ms", sim.feet[fi].name, EDGE_TIME * 1e3)));
+                        return false;
+                    }
+                    (false, _) => edge_since[fi] = None,
+                    _ => {}
+                }
+            }
+            true
+        };
+        while sim.t < end - 0.5 * sim.opts.dt {
+            sim.step(&mut policy)?;
+            if !check(&sim) {
+                break;
+            }
+            k += 1;
+            if k % every == 0 {
+                let e = err(sim.com());
+                peak = peak.max(e);
+                trace.push((sim.t - start, e));
+            }
+        }
+        let final_err = err(sim.com());
+        peak = peak.max(final_err);
+        let joint_rate = sim.v[6..].iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        let outcome = match fall {
+            Some((t, reason)) => Outcome::Fall { t, reason },
+            None if final_err < COM_TOL && joint_rate < JOINT_RATE_TOL => Outcome::Recovered,
+            None => Outcome::NotRecovered { com_error: final_err, joint_rate },
+        };
+        Ok(RunReport { outcome, peak_com_error: peak, final_com_error: final_err, sim_time: sim.t, wall_time: t0.elapsed().as_secs_f64(), com_trace: trace })
+    }
+
+    /// The largest force (N) at the scenario's duration whose push is
+    /// recovered, by bisection to `tol` N: doubling from the scenario's
+    /// force until a push is not recovered, then halving the bracket.
+    /// Returns (force, number of runs).
+    pub fn max_rejected_force(&self, s: &Scenario, tol: f64) -> Result<(f64, usize), SimError> {
+        let mut runs = 0;
+        let mut ok = |f: f64| -> Result<bool, SimError> {
+            runs += 1;
+            Ok(self.run(s, f)?.outcome == Outcome::Recovered)
+        };
+        let (mut lo, mut hi) = (0.0, s.force);
+        while ok(hi)? {
+            lo = hi;
+            hi *= 2.0;
+            if hi > 1e5 {
+                return Ok((lo, runs));
+            }
+        }
+        while hi - lo > tol {
+            let mid = 0.5 * (lo + hi);
+            if ok(mid)? {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        Ok((lo, runs))
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::config::{Config, Controller};
+    use crate::model::Model;
+    use std::sync::OnceLock;
+
+    pub(crate) fn setup() -> &'static (Model, Controller) {
+        static S: OnceLock<(Model, Controller)> = OnceLock::new();
+        S.get_or_init(|| {
+            let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/humanoid38.toml");
+            let cfg = Config::from_toml_file(std::path::Path::new(path)).unwrap();
+            let model = cfg.load_model().unwrap();
+            let c = cfg.design_controller(&model).unwrap().unwrap();
+            (model, c)
+        })
+    }
+
+    #[test]
+    #[ignore]
+    fn scenario_debug_trace() {
+        let (model, c) = setup();
+        let e = &c.schedule.entries[0];
+        let feet = feet_of(c, e.set).unwrap();
+        let mut pol = crate::sim::controllers::policy(model, c, "lqr", &e.pose).unwrap();
+        let env = |n: &str, d: f64| std::env::var(n).ok().and_then(|x| x.parse().ok()).unwrap_or(d);
+        let mut opts = SimOptions::default();
+        opts.dt = env("DT", 5e-4);
+        opts.contact.k = env("K", opts.contact.k);
+        opts.contact.kt = env("K", opts.contact.kt);
+        opts.contact.d = env("D", opts.contact.d);
+        opts.contact.dt = env("D", opts.contact.dt);
+        let steps = (0.2 / opts.dt) as usize;
+        let mut sim = Sim::new(model, e.q0.clone(), vec![0.0; model.nv], feet, opts).unwrap();
+        for k in 0..steps {
+            sim.step(&mut pol).unwrap();
+            if k % (steps / 10) == 0 {
+                let fz: Vec<f64> = sim.info.forces.iter().flatten().map(|f| f[2]).collect();
+                let fx: Vec<f64> = sim.info.forces.iter().flatten().map(|f| f[0]).collect();
+                println!("t {:.4} base {:?} sole0 {:?} fz {:.0?} fx {:.0?} tau0 {:.1}", sim.t, &sim.q[0..3], sim.info.soles[0].trans, fz, fx, sim.tau[0]);
+            }
+        }
+    }
+}
