@@ -143,4 +143,28 @@ mod tests {
         let f = corner_force(&c, &[1e-4, 0.0, -1e-3], &[0.0; 3], &mut st);
         assert!(!f.slipping && (f.f[0] + c.kt * 1e-4).abs() < 1e-9);
     }
+
+    /// The CoM trajectory of a settle and a 150 N push-back under the full
+    /// LQR, sampled every millisecond, at dt = 0.5, 0.25, 0.125 ms: the
+    /// differences shrink with dt (first order) and are sub-millimetre.
+    #[test]
+    fn contact_converges_in_the_time_step() {
+        use crate::sim::scenario::{scenario, tests::bench};
+        let s = scenario("push-back-150").unwrap();
+        let traces: Vec<Vec<(f64, f64)>> = [5e-4, 2.5e-4, 1.25e-4].iter().map(|&dt| bench("lqr", dt).run(s, s.force).unwrap().com_trace).collect();
+        let diff = |a: &[(f64, f64)], b: &[(f64, f64)]| {
+            let n = a.len().min(b.len());
+            assert!(n > 3000, "{n} samples");
+            (0..n).map(|i| {
+                assert!((a[i].0 - b[i].0).abs() < 1e-9);
+                (a[i].1 - b[i].1).abs()
+            }).fold(0.0f64, f64::max)
+        };
+        let e1 = diff(&traces[0], &traces[1]);
+        let e2 = diff(&traces[1], &traces[2]);
+        let peak = traces[2].iter().map(|x| x.1).fold(0.0f64, f64::max);
+        println!("CoM error peak {:.2} mm; |dt − dt/2| {:.4} mm, |dt/2 − dt/4| {:.4} mm", peak * 1e3, e1 * 1e3, e2 * 1e3);
+        assert!(e1 < 0.05 * peak, "e1 {e1:e} vs peak {peak:e}");
+        assert!(e2 < 0.75 * e1, "not converging: {e1:e} → {e2:e}");
+    }
 }

@@ -407,29 +407,64 @@ pub(crate) mod tests {
         })
     }
 
-    #[test]
-    #[ignore]
-    fn scenario_debug_trace() {
+    pub(crate) fn bench(name: &str, dt: f64) -> Bench<'static> {
         let (model, c) = setup();
         let e = &c.schedule.entries[0];
         let feet = feet_of(c, e.set).unwrap();
-        let mut pol = crate::sim::controllers::policy(model, c, "lqr", &e.pose).unwrap();
-        let env = |n: &str, d: f64| std::env::var(n).ok().and_then(|x| x.parse().ok()).unwrap_or(d);
-        let mut opts = SimOptions::default();
-        opts.dt = env("DT", 5e-4);
-        opts.contact.k = env("K", opts.contact.k);
-        opts.contact.kt = env("K", opts.contact.kt);
-        opts.contact.d = env("D", opts.contact.d);
-        opts.contact.dt = env("D", opts.contact.dt);
-        let steps = (0.2 / opts.dt) as usize;
-        let mut sim = Sim::new(model, e.q0.clone(), vec![0.0; model.nv], feet, opts).unwrap();
-        for k in 0..steps {
+        let pol = crate::sim::controllers::policy(model, c, name, &e.pose).unwrap();
+        Bench::new(model, &e.q0, feet, SimOptions { dt, ..Default::default() }, pol).unwrap()
+    }
+
+    #[test]
+    fn scenario_full_lqr_holds_the_pose_com_drift_below_1mm_over_10s() {
+        let b = bench("lqr", 5e-4);
+        let mut sim = b.sim.clone();
+        let mut pol = b.policy.clone();
+        let c0 = sim.com();
+        let mut worst = 0.0f64;
+        let t_end = sim.t + 10.0;
+        let mut k = 0;
+        while sim.t < t_end {
             sim.step(&mut pol).unwrap();
-            if k % (steps / 10) == 0 {
-                let fz: Vec<f64> = sim.info.forces.iter().flatten().map(|f| f[2]).collect();
-                let fx: Vec<f64> = sim.info.forces.iter().flatten().map(|f| f[0]).collect();
-                println!("t {:.4} base {:?} sole0 {:?} fz {:.0?} fx {:.0?} tau0 {:.1}", sim.t, &sim.q[0..3], sim.info.soles[0].trans, fz, fx, sim.tau[0]);
+            k += 1;
+            if k % 20 == 0 {
+                let c = sim.com();
+                worst = worst.max(((c[0] - c0[0]).powi(2) + (c[1] - c0[1]).powi(2) + (c[2] - c0[2]).powi(2)).sqrt());
             }
         }
+        assert!(worst < 1e-3, "CoM drift {:.3} mm", worst * 1e3);
+    }
+
+    #[test]
+    fn scenario_full_lqr_recovers_push_back_150() {
+        let b = bench("lqr", 5e-4);
+        let s = scenario("push-back-150").unwrap();
+        let r = b.run(s, s.force).unwrap();
+        assert_eq!(r.outcome, Outcome::Recovered, "{r:?}");
+        assert!(r.peak_com_error > 1e-3, "the push did nothing: {r:?}");
+    }
+
+    #[test]
+    fn scenario_fall_detector_triggers_far_above_the_bound() {
+        let (model, c) = setup();
+        let e = &c.schedule.entries[0];
+        let s = scenario("push-back").unwrap();
+        let cp = capture_bound(model, &e.q0, &feet_of(c, e.set).unwrap(), s.direction);
+        // Plausible bound: 70 kg, ω ≈ 3.2 /s, d of the order of the half foot.
+        assert!(cp.impulse > 10.0 && cp.impulse < 100.0, "{cp:?}");
+        let b = bench("lqr", 5e-4);
+        let r = b.run(s, 4.0 * cp.impulse / s.duration).unwrap();
+        assert!(matches!(r.outcome, Outcome::Fall { .. }), "{r:?}");
+    }
+
+    #[test]
+    fn scenario_geometry_margin_and_hull() {
+        let sq = [[1.0, 1.0], [-1.0, 1.0], [-1.0, -1.0], [1.0, -1.0]];
+        assert!((polygon_margin(&sq, [0.0, 0.0]) - 1.0).abs() < 1e-12);
+        assert!((polygon_margin(&sq, [0.9, 0.0]) - 0.1).abs() < 1e-12);
+        assert!(polygon_margin(&sq, [1.5, 0.0]) < 0.0);
+        let mut pts = sq.to_vec();
+        pts.push([0.2, 0.3]);
+        assert_eq!(convex_hull(&pts).len(), 4);
     }
 }
