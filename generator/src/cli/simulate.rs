@@ -5,7 +5,7 @@
 //! rejected force and compares its impulse with the capture-point bound.
 
 use crate::config::Config;
-use crate::sim::controllers::{names, policy};
+use crate::sim::controllers::policy;
 use crate::sim::integrator::{Noise, SimOptions};
 use crate::sim::scenario::{capture_bound, feet_of, scenario, Bench, SCENARIOS};
 use serde_json::json;
@@ -39,14 +39,26 @@ pub fn run(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Er
     let s = scenario(&a.scenario).ok_or_else(|| {
         format!("--scenario {}: unknown (known: {})", a.scenario, SCENARIOS.iter().map(|s| s.name).collect::<Vec<_>>().join(", "))
     })?;
-    let cfg = Config::from_toml_file(config)?;
+    let mut cfg = Config::from_toml_file(config)?;
+    // `lqr-momentum`: the same config re-designed with the centroidal costs
+    // (Mason 2014, eqs. (19)-(27)), then run as the full law.
+    let momentum = a.controller == "lqr-momentum";
+    if momentum {
+        let spec = cfg.controller.as_mut().ok_or_else(|| format!("{}: no [controller] table", config.display()))?;
+        spec.kind = crate::control::spec::ControllerKind::LqrMomentum;
+        // Its own weights (the defaults), not the joint-space ones.
+        spec.q_pos = None;
+        spec.q_vel = None;
+        cfg.reduced.clear();
+    }
+    let law = if momentum { "lqr" } else { a.controller.as_str() };
     let model = cfg.load_model()?;
     let c = cfg.design_controller(&model)?.ok_or_else(|| format!("{}: no [controller] table", config.display()))?;
     let entry = match &a.pose {
         Some(p) => c.schedule.entries.iter().find(|e| &e.pose == p).ok_or_else(|| format!("--pose {p}: not in the gain table"))?,
         None => c.schedule.entries.first().ok_or("empty gain table")?,
     };
-    let pol = policy(&model, &c, &a.controller, &entry.pose).map_err(|e| format!("--controller {}: {e} (known: {})", a.controller, names(&c).join(", ")))?;
+    let pol = policy(&model, &c, law, &entry.pose).map_err(|e| format!("--controller {}: {e}", a.controller))?;
     let feet = feet_of(&c, entry.set)?;
     let opts = SimOptions {
         dt: a.dt,
