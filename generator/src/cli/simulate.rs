@@ -100,3 +100,24 @@ pub fn run(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Er
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    fn cli(args: &[&str]) -> Result<(), Box<dyn std::error::Error>> {
+        let cfg = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/humanoid38.toml");
+        let mut v = vec!["tauforge", "simulate", cfg];
+        v.extend_from_slice(args);
+        crate::cli::run(v)
+    }
+
+    #[test]
+    fn simulate_cli_runs_and_names_bad_input() {
+        cli(&["--scenario", "push-back-150", "--json"]).unwrap();
+        let e = cli(&["--scenario", "push-nowhere"]).unwrap_err().to_string();
+        assert!(e.contains("push-nowhere") && e.contains("push-back"), "{e}");
+        let e = cli(&["--scenario", "push-back", "--controller", "k9"]).unwrap_err().to_string();
+        assert!(e.contains("k9") && e.contains("k5"), "{e}");
+        let e = cli(&["--scenario", "push-back", "--dt", "0.002"]).unwrap_err().to_string();
+        assert!(e.contains("dt"), "{e}");
+    }
+}

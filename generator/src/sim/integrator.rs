@@ -481,4 +481,47 @@ mod tests {
         let bad = SimOptions { dt: 3e-4, control_dt: 1e-3, ..Default::default() };
         assert!(Sim::new(&m, m.neutral(), vec![0.0; m.nv], vec![], bad).is_err());
     }
+
+    /// Outputs its tick count and records what it was shown.
+    struct Counter(f64, Vec<Vec<f64>>);
+    impl Policy for Counter {
+        fn tau(&mut self, q: &[f64], _v: &[f64], tau: &mut [f64]) -> Result<(), String> {
+            self.0 += 1.0;
+            self.1.push(q.to_vec());
+            tau.iter_mut().for_each(|t| *t = self.0);
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn integrator_zero_order_hold_delay_and_seeded_noise() {
+        let m = humanoid();
+        let run = |delay: bool, noise: Option<Noise>| {
+            let opts = SimOptions { dt: 2.5e-4, control_dt: 1e-3, delay, noise, ground: false, ..Default::default() };
+            let mut sim = Sim::new(&m, m.neutral(), vec![0.0; m.nv], vec![], opts).unwrap();
+            let mut c = Counter(0.0, vec![]);
+            let mut applied = vec![];
+            for _ in 0..12 {
+                sim.step(&mut c).unwrap();
+                applied.push(sim.tau[0]);
+            }
+            (applied, c.1)
+        };
+        // 4 steps per tick, held; with the delay, one tick late.
+        let (a, _) = run(false, None);
+        assert_eq!(a, vec![1.0, 1.0, 1.0, 1.0, 2.0, 2.0, 2.0, 2.0, 3.0, 3.0, 3.0, 3.0]);
+        let (a, _) = run(true, None);
+        assert_eq!(a, vec![0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 2.0, 2.0, 2.0, 2.0]);
+        // Noise: on the joints only, reproducible by seed, different across seeds.
+        let n = |seed| Some(Noise { q: 1e-3, v: 1e-2, seed });
+        let (_, s1) = run(false, n(7));
+        let (_, s2) = run(false, n(7));
+        let (_, s3) = run(false, n(8));
+        assert_eq!(s1, s2);
+        assert_ne!(s1, s3);
+        let q0 = m.neutral();
+        assert_eq!(&s1[0][..7], &q0[..7]);
+        let dev = s1[0][7..].iter().zip(&q0[7..]).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);
+        assert!(dev > 1e-5 && dev < 1e-2, "{dev}");
+    }
 }
