@@ -3,8 +3,10 @@
 //! - `tauforge inspect URDF [--fixed-base] [--couple-mimic] [--lenient] [--json]`
 //! - `tauforge generate INPUT --out DIR [--fixed-base] [--lenient] [--scalar f32|f64] [--frames A,B] [--name NAME]`
 //! - `tauforge simulate CONFIG --scenario NAME [--controller NAME] [--json]`
+//! - `tauforge benchmark CONFIG [--out DIR] [--quick]`
 //! - `tauforge eval URDF [--fixed-base] [--couple-mimic] [--lenient] --input SAMPLES.json [--frames A,B]`
 
+pub mod benchmark;
 pub mod eval;
 pub mod generate;
 pub mod inspect;
@@ -102,6 +104,17 @@ enum Command {
         #[arg(long, value_delimiter = ',')]
         frames: Vec<String>,
     },
+    /// Every controller against every push: results.md and results.json.
+    Benchmark {
+        /// A TOML config with a [controller] table and sole corners.
+        config: PathBuf,
+        /// Output directory.
+        #[arg(long, default_value = "target/benchmark")]
+        out: PathBuf,
+        /// push-back only, 10 N resolution.
+        #[arg(long)]
+        quick: bool,
+    },
     /// Push the robot in the nonlinear simulator under a designed controller.
     Simulate {
         /// A TOML config with a [controller] table and sole corners.
@@ -152,6 +165,7 @@ where
     })?;
     match cli.command {
         Command::Inspect { robot, json } => inspect::run(&robot, json),
+        Command::Benchmark { config, out, quick } => benchmark::run(&config, &out, quick),
         Command::Simulate { config, scenario, controller, pose, force, max, dt, delay, noise, json } => {
             simulate::run(&config, &simulate::SimulateArgs { scenario, controller, pose, force, max, dt, delay, noise, json })
         }

@@ -4,7 +4,7 @@
 //! the simulated-time / wall-time ratio. `--max` also bisects the largest
 //! rejected force and compares its impulse with the capture-point bound.
 
-use crate::config::Config;
+use crate::config::{Config, Controller};
 use crate::sim::controllers::policy;
 use crate::sim::integrator::{Noise, SimOptions};
 use crate::sim::scenario::{capture_bound, feet_of, scenario, Bench, SCENARIOS};
@@ -34,26 +34,32 @@ pub struct SimulateArgs {
     pub json: bool,
 }
 
+/// Designs `cfg`'s controller for `model`; with `momentum`, the same
+/// config re-designed as `kind = "lqr-momentum"` with that kind's default
+/// weights (Mason 2014, eqs. (19)-(27)) and without its reduced
+/// controllers.
+pub fn design(cfg: &Config, model: &crate::model::Model, momentum: bool, config: &Path) -> Result<Controller, Box<dyn std::error::Error>> {
+    let mut cfg = cfg.clone();
+    if momentum {
+        let spec = cfg.controller.as_mut().ok_or_else(|| format!("{}: no [controller] table", config.display()))?;
+        spec.kind = crate::control::spec::ControllerKind::LqrMomentum;
+        spec.q_pos = None;
+        spec.q_vel = None;
+        cfg.reduced.clear();
+    }
+    Ok(cfg.design_controller(model)?.ok_or_else(|| format!("{}: no [controller] table", config.display()))?)
+}
+
 /// Runs `simulate`.
 pub fn run(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Error>> {
     let s = scenario(&a.scenario).ok_or_else(|| {
         format!("--scenario {}: unknown (known: {})", a.scenario, SCENARIOS.iter().map(|s| s.name).collect::<Vec<_>>().join(", "))
     })?;
-    let mut cfg = Config::from_toml_file(config)?;
-    // `lqr-momentum`: the same config re-designed with the centroidal costs
-    // (Mason 2014, eqs. (19)-(27)), then run as the full law.
     let momentum = a.controller == "lqr-momentum";
-    if momentum {
-        let spec = cfg.controller.as_mut().ok_or_else(|| format!("{}: no [controller] table", config.display()))?;
-        spec.kind = crate::control::spec::ControllerKind::LqrMomentum;
-        // Its own weights (the defaults), not the joint-space ones.
-        spec.q_pos = None;
-        spec.q_vel = None;
-        cfg.reduced.clear();
-    }
-    let law = if momentum { "lqr" } else { a.controller.as_str() };
+    let cfg = Config::from_toml_file(config)?;
     let model = cfg.load_model()?;
-    let c = cfg.design_controller(&model)?.ok_or_else(|| format!("{}: no [controller] table", config.display()))?;
+    let c = design(&cfg, &model, momentum, config)?;
+    let law = if momentum { "lqr" } else { a.controller.as_str() };
     let entry = match &a.pose {
         Some(p) => c.schedule.entries.iter().find(|e| &e.pose == p).ok_or_else(|| format!("--pose {p}: not in the gain table"))?,
         None => c.schedule.entries.first().ok_or("empty gain table")?,

@@ -5,8 +5,9 @@
 //! [`integrator`] (full floating-base dynamics, semi-implicit Euler on the
 //! manifold, controller at 1 kHz with a zero-order hold), [`controllers`]
 //! (the policies under test), [`scenario`] (pushes, outcome detector,
-//! bisection, capture-point bound).
+//! bisection, capture-point bound), [`benchmark`] (the results table).
 
+pub mod benchmark;
 pub mod contact;
 pub mod controllers;
 pub mod integrator;
