@@ -467,30 +467,4 @@ pub(crate) mod tests {
         pts.push([0.2, 0.3]);
         assert_eq!(convex_hull(&pts).len(), 4);
     }
-
-    /// Diagnostic: the fastest joints after 2 s unpushed (`CTRL=k5`).
-    #[test]
-    #[ignore]
-    fn scenario_debug_joint_rates() {
-        let name = std::env::var("CTRL").unwrap_or_else(|_| "k5".into());
-        let b = bench(&name, 5e-4);
-        let mut sim = b.sim.clone();
-        let mut pol = b.policy.clone();
-        let mut rates = vec![0.0f64; sim.v.len()];
-        while sim.t < 2.5 {
-            sim.step(&mut pol).unwrap();
-            if sim.t > 2.0 {
-                for (r, v) in rates.iter_mut().zip(&sim.v) {
-                    *r = r.max(v.abs());
-                }
-            }
-        }
-        let (model, _) = setup();
-        for b in &model.bodies {
-            if rates[b.idx_v] > 0.05 {
-                println!("{} {:.3} rad/s", b.joint_name, rates[b.idx_v]);
-            }
-        }
-        println!("tau {:.2?}", sim.tau);
-    }
 }
