@@ -211,8 +211,8 @@ pub fn capture_bound(model: &Model, q0: &[f64], feet: &[Foot], direction: [f64; 
         }).collect();
     let hull = convex_hull(&pts);
     let g = (model.gravity[0].powi(2) + model.gravity[1].powi(2) + model.gravity[2].powi(2)).sqrt();
-    let z = c[2] - pts.iter().map(|_| 0.0).fold(0.0, f64::max);
-    let omega = (g / z).sqrt();
+    // Height above the ground plane z = 0 of the simulator.
+    let omega = (g / c[2]).sqrt();
     // Ray c + s·u against each hull edge; the nearest exit.
     let n = (direction[0].powi(2) + direction[1].powi(2)).sqrt();
     let u = [direction[0] / n, direction[1] / n];
