@@ -95,7 +95,7 @@ pub fn run(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Er
         }
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
-        println!("scenario {} ({:.0} N × {:.2} s = {:.1} N·s at {}), controller {}, pose {}", s.name, force, s.duration, force * s.duration, s.link, a.controller, entry.pose);
+        println!("scenario {} ({:.0} N × {:.2} s = {:.1} N·s at {}), controller {}, pose {}", s.name, force, s.duration, force * s.duration, s.frame(&model).map(|f| model.frames[f].name.as_str()).unwrap_or("?"), a.controller, entry.pose);
         println!("outcome: {:?}", r.outcome);
         println!("peak CoM error: {:.2} mm, final {:.2} mm", r.peak_com_error * 1e3, r.final_com_error * 1e3);
         println!("simulated {:.2} s in {:.2} s wall: {:.1}× real time", r.sim_time, r.wall_time + bench.settle_wall, rtf);

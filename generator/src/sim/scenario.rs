@@ -47,8 +47,8 @@ pub const JOINT_RATE_TOL: f64 = 0.05;
 pub struct Scenario {
     /// Name.
     pub name: &'static str,
-    /// Link (frame) pushed.
-    pub link: &'static str,
+    /// Links (frames) that may be pushed: the first the robot has.
+    pub links: &'static [&'static str],
     /// Point in the link frame (m).
     pub point: [f64; 3],
     /// Unit direction of the force, world.
@@ -59,23 +59,35 @@ pub struct Scenario {
     pub duration: f64,
 }
 
-/// The named scenarios. Points are on humanoid38's torso (origin at the
-/// waist, x forward, z up; the trunk is ≈ 0.44 m tall and ≈ 0.2 m deep) and
-/// at the right shoulder joint; other robots need links of the same name.
+/// Torso links: humanoid38's, TALOS's.
+const TORSO: &[&str] = &["torso", "torso_2_link"];
+/// Right-shoulder links: humanoid38's, TALOS's.
+const RIGHT_SHOULDER: &[&str] = &["r_shoulder_pitch_link", "arm_right_1_link"];
+
+/// The named scenarios. Points are on the torso link (origin at the waist,
+/// x forward, z up; humanoid38's trunk is ≈ 0.44 m tall and ≈ 0.2 m deep)
+/// and at the right shoulder joint, by the link names in [`Scenario::links`].
 pub const SCENARIOS: &[Scenario] = &[
-    Scenario { name: "push-back", link: "torso", point: [-0.1, 0.0, 0.3], direction: [1.0, 0.0, 0.0], force: 200.0, duration: 0.1 },
-    Scenario { name: "push-back-150", link: "torso", point: [-0.1, 0.0, 0.3], direction: [1.0, 0.0, 0.0], force: 150.0, duration: 0.1 },
-    Scenario { name: "push-front", link: "torso", point: [0.1, 0.0, 0.3], direction: [-1.0, 0.0, 0.0], force: 150.0, duration: 0.1 },
-    Scenario { name: "push-side", link: "torso", point: [0.0, 0.15, 0.3], direction: [0.0, -1.0, 0.0], force: 150.0, duration: 0.1 },
+    Scenario { name: "push-back", links: TORSO, point: [-0.1, 0.0, 0.3], direction: [1.0, 0.0, 0.0], force: 200.0, duration: 0.1 },
+    Scenario { name: "push-back-150", links: TORSO, point: [-0.1, 0.0, 0.3], direction: [1.0, 0.0, 0.0], force: 150.0, duration: 0.1 },
+    Scenario { name: "push-front", links: TORSO, point: [0.1, 0.0, 0.3], direction: [-1.0, 0.0, 0.0], force: 150.0, duration: 0.1 },
+    Scenario { name: "push-side", links: TORSO, point: [0.0, 0.15, 0.3], direction: [0.0, -1.0, 0.0], force: 150.0, duration: 0.1 },
     Scenario {
         name: "push-shoulder",
-        link: "r_shoulder_pitch_link",
+        links: RIGHT_SHOULDER,
         point: [-0.05, 0.0, 0.0],
         direction: [1.0, 0.0, 0.0],
         force: 200.0,
         duration: 0.1,
     },
 ];
+
+impl Scenario {
+    /// The frame pushed on `model`: the first of [`Scenario::links`] it has.
+    pub fn frame(&self, model: &Model) -> Option<usize> {
+        self.links.iter().find_map(|l| model.frame_id(l))
+    }
+}
 
 /// The scenario called `name`.
 pub fn scenario(name: &str) -> Option<&'static Scenario> {
@@ -276,7 +288,9 @@ impl<'m> Bench<'m> {
         let t0 = std::time::Instant::now();
         let mut sim = self.sim.clone();
         let model = sim.model();
-        let frame = model.frame_id(s.link).ok_or_else(|| SimError::Setup(format!("scenario {}: no link \"{}\"", s.name, s.link)))?;
+        let frame = s
+            .frame(model)
+            .ok_or_else(|| SimError::Setup(format!("scenario {}: the robot has none of the links {:?}", s.name, s.links)))?;
         let start = sim.t;
         sim.pushes.push(Push {
             frame,
