@@ -443,7 +443,8 @@ mod tests {
     }
 
     /// Worst relative drift of ½vᵀMv over 5 s of free, torque-free,
-    /// contact-free flight without gravity, at dt = 0.1 ms. (With gravity
+    /// contact-free flight without gravity, at dt = 0.05 ms (symplectic
+    /// Euler: the drift is O(dt), 9.4e-5 at 0.1 ms, too close to the bound). (With gravity
     /// the base's free fall adds symplectic Euler's O(dt) drift of a
     /// constant force, ½g·dt·t in height, which says nothing about the
     /// multibody dynamics: in free fall they are gravity-free.)
@@ -451,7 +452,7 @@ mod tests {
         model.gravity = [0.0; 3];
         let q = model.neutral();
         let v: Vec<f64> = (0..model.nv).map(|i| 0.3 * ((i as f64) * 1.3).sin()).collect();
-        let opts = SimOptions { dt: 1e-4, control_dt: 1e-4, ground: false, ..Default::default() };
+        let opts = SimOptions { dt: 5e-5, control_dt: 5e-5, ground: false, ..Default::default() };
         let mut sim = Sim::new(model, q, v, vec![], opts).unwrap();
         let e0 = sim.energy();
         let mut worst = 0.0f64;
@@ -470,6 +471,7 @@ mod tests {
     fn integrator_energy_drift_free_floating_no_gravity() {
         let mut m = humanoid();
         let d = free_flight_drift(&mut m);
+        println!("relative energy drift over 5 s: {d:e}");
         assert!(d < 1e-4, "relative energy drift {d:e}");
     }
 

@@ -446,6 +446,7 @@ pub(crate) mod tests {
                 worst = worst.max(((c[0] - c0[0]).powi(2) + (c[1] - c0[1]).powi(2) + (c[2] - c0[2]).powi(2)).sqrt());
             }
         }
+        println!("CoM drift over 10 s: {:.4} mm", worst * 1e3);
         assert!(worst < 1e-3, "CoM drift {:.3} mm", worst * 1e3);
     }
 
