@@ -34,6 +34,7 @@ pub mod identify;
 pub mod engine;
 pub mod model;
 pub mod reduce;
+pub mod sim;
 pub mod trace;
 pub mod verify;
 
