@@ -9,7 +9,7 @@
 //! engine's `Scalar::from_f64`).
 
 use super::names::const_idents;
-use super::rust::EmitError;
+use super::rust::{float_lit, EmitError};
 use super::ScalarType;
 use crate::control::schedule::GainSchedule;
 use crate::control::law::layout;
@@ -22,18 +22,11 @@ pub(crate) fn lit(x: f64, scalar: ScalarType) -> Result<TokenStream, EmitError> 
     if !x.is_finite() {
         return Err(EmitError::Syntax(format!("non-finite controller constant {x}")));
     }
-    let text = match scalar {
-        ScalarType::F64 => format!("{:?}", x.abs()),
-        ScalarType::F32 => {
-            let y = x as f32;
-            if !y.is_finite() {
-                return Err(EmitError::Syntax(format!("controller constant {x} overflows f32")));
-            }
-            format!("{:?}", y.abs())
-        }
-    };
-    let l = syn::LitFloat::new(&text, proc_macro2::Span::call_site());
-    Ok(if x.is_sign_negative() { quote!(-#l) } else { quote!(#l) })
+    if scalar == ScalarType::F32 && !(x as f32).is_finite() {
+        return Err(EmitError::Syntax(format!("controller constant {x} overflows f32")));
+    }
+    let (neg, l) = float_lit(x, scalar);
+    Ok(if neg { quote!(-#l) } else { quote!(#l) })
 }
 
 pub(crate) fn array(xs: impl IntoIterator<Item = f64>, scalar: ScalarType) -> Result<TokenStream, EmitError> {

@@ -4,7 +4,7 @@
 
 use super::ir::Program;
 use super::names::{const_idents, fn_suffixes};
-use super::rust::{emit_program, EmitError};
+use super::rust::{emit_program, float_lit, EmitError};
 use super::ScalarType;
 use crate::model::{BaseKind, JointKind, Model};
 use proc_macro2::TokenStream;
@@ -16,12 +16,8 @@ pub const VERSION: &str = env!("CARGO_PKG_VERSION");
 fn limit_array(vals: impl Iterator<Item = Option<f64>>, none: TokenStream, scalar: ScalarType) -> TokenStream {
     let items = vals.map(|v| match v {
         Some(x) if x.is_finite() => {
-            let text = match scalar {
-                ScalarType::F64 => format!("{:?}", x.abs()),
-                ScalarType::F32 => format!("{:?}", (x as f32).abs()),
-            };
-            let lit = syn::LitFloat::new(&text, proc_macro2::Span::call_site());
-            if x.is_sign_negative() {
+            let (neg, lit) = float_lit(x, scalar);
+            if neg {
                 quote!(-#lit)
             } else {
                 quote!(#lit)

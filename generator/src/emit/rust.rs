@@ -34,16 +34,22 @@ fn var(i: usize) -> Ident {
     format_ident!("x{}", i)
 }
 
-/// The literal of a constant in the target type, sign separate.
-fn literal(v: f64, scalar: ScalarType) -> TokenStream {
-    let neg = v.is_sign_negative();
+/// The float literal of `|v|` in the target type (the shortest decimal
+/// that parses back to the same value there) and whether `v` is negative:
+/// the one place every emitted constant is printed.
+pub(crate) fn float_lit(v: f64, scalar: ScalarType) -> (bool, syn::LitFloat) {
     let a = v.abs();
     let text = match scalar {
         ScalarType::F64 => format!("{a:?}"),
         ScalarType::F32 => format!("{:?}", a as f32),
     };
     // `{:?}` prints e.g. `0.25`, `1e-7` or `2.0`: all valid float literals.
-    let lit = syn::LitFloat::new(&text, Span::call_site());
+    (v.is_sign_negative(), syn::LitFloat::new(&text, Span::call_site()))
+}
+
+/// The literal of a constant in the target type, sign separate.
+fn literal(v: f64, scalar: ScalarType) -> TokenStream {
+    let (neg, lit) = float_lit(v, scalar);
     if neg {
         quote!((-#lit))
     } else {
