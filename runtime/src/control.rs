@@ -144,6 +144,15 @@ impl Coord {
     }
 }
 
+/// `Ok` if a slice has its expected length, else [`TickError::Length`].
+pub(crate) fn check_len(what: &'static str, expected: usize, got: usize) -> Result<(), TickError> {
+    if expected == got {
+        Ok(())
+    } else {
+        Err(TickError::Length { what, expected, got })
+    }
+}
+
 /// `(NQ, NV)` of a layout. `const`, so an emitted crate can assert its
 /// array sizes at compile time.
 pub const fn dims(layout: &[Coord]) -> Result<(usize, usize), TickError> {

@@ -2,7 +2,7 @@
 //! module docs of [`crate::control`] for the conventions).
 
 use super::real::Real;
-use super::{dims, Coord, TickError};
+use super::{check_len, dims, Coord, TickError};
 
 /// Below this (relative) size the small-angle series are used. The dropped
 /// terms are O(ε⁴) ≈ 1e-16 relative, below `f64` rounding (and far below
@@ -112,17 +112,6 @@ pub fn exp_quat<T: Real>(omega: [T; 3]) -> [T; 4] {
     [s * wx, s * wy, s * wz, c]
 }
 
-fn check_len(what: &'static str, expected: usize, got: usize) -> Result<(), TickError> {
-    if expected == got {
-        Ok(())
-    } else {
-        Err(TickError::Length {
-            what,
-            expected,
-            got,
-        })
-    }
-}
 
 /// Splits `N` elements off the front of `s` as an array reference.
 #[inline(always)]

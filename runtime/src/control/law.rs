@@ -4,19 +4,8 @@
 use super::difference::difference;
 use super::lookup::{check_entry_lengths, check_table, lookup, GainEntry};
 use super::real::{all_finite, Real};
-use super::{dims, Coord, Status, TickError};
+use super::{check_len, dims, Coord, Status, TickError};
 
-fn check_len(what: &'static str, expected: usize, got: usize) -> Result<(), TickError> {
-    if expected == got {
-        Ok(())
-    } else {
-        Err(TickError::Length {
-            what,
-            expected,
-            got,
-        })
-    }
-}
 
 /// Rows of τ₀ − K·x into `tau` (`blend = None`), or blended into it as
 /// `tau[r] = (1 − w)·tau[r] + w·(τ₀ − K·x)[r]` (`blend = Some(w)`).

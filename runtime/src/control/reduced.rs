@@ -19,7 +19,7 @@
 use super::difference::difference;
 use super::law::saturate;
 use super::real::{all_finite, Real};
-use super::{dims, Coord, Status, TickError};
+use super::{check_len, dims, Coord, Status, TickError};
 
 /// One reduced controller's constants.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -48,13 +48,6 @@ pub struct ReducedGains<'a, T> {
     pub effort_limit: &'a [T],
 }
 
-fn need(what: &'static str, expected: usize, got: usize) -> Result<(), TickError> {
-    if expected == got {
-        Ok(())
-    } else {
-        Err(TickError::Length { what, expected, got })
-    }
-}
 
 fn dot<T: Real>(row: &[T], x: &[T]) -> T {
     let mut acc = T::zero();
@@ -71,14 +64,14 @@ impl<T: Real> ReducedGains<'_, T> {
         let nu = self.tau0.len();
         let k = self.k;
         let mul = |a: usize, b: usize| a.checked_mul(b).ok_or(TickError::Overflow);
-        need("q0", nq, self.q0.len())?;
-        need("u_bar_t", mul(k, nv)?, self.u_bar_t.len())?;
-        need("k_hat", mul(k, mul(2, k)?)?, self.k_hat.len())?;
-        need("t_map", mul(nu, k)?, self.t_map.len())?;
+        check_len("q0", nq, self.q0.len())?;
+        check_len("u_bar_t", mul(k, nv)?, self.u_bar_t.len())?;
+        check_len("k_hat", mul(k, mul(2, k)?)?, self.k_hat.len())?;
+        check_len("t_map", mul(nu, k)?, self.t_map.len())?;
         if !self.null.is_empty() {
-            need("null", mul(nu, nu)?, self.null.len())?;
+            check_len("null", mul(nu, nu)?, self.null.len())?;
         }
-        need("effort_limit", nu, self.effort_limit.len())?;
+        check_len("effort_limit", nu, self.effort_limit.len())?;
         if nv < nu {
             return Err(TickError::Length { what: "NU", expected: nv, got: nu });
         }
@@ -102,12 +95,12 @@ impl<T: Real> ReducedGains<'_, T> {
     fn step_unguarded(&self, q: &[T], v: &[T], scratch: &mut [T], z: &mut [T], u: &mut [T], tau: &mut [T]) -> Result<Status, TickError> {
         let (nq, nv, nu) = self.check()?;
         let k = self.k;
-        need("q", nq, q.len())?;
-        need("v", nv, v.len())?;
-        need("scratch", nv, scratch.len())?;
-        need("z", k.checked_mul(2).ok_or(TickError::Overflow)?, z.len())?;
-        need("u", k, u.len())?;
-        need("tau", nu, tau.len())?;
+        check_len("q", nq, q.len())?;
+        check_len("v", nv, v.len())?;
+        check_len("scratch", nv, scratch.len())?;
+        check_len("z", k.checked_mul(2).ok_or(TickError::Overflow)?, z.len())?;
+        check_len("u", k, u.len())?;
+        check_len("tau", nu, tau.len())?;
         if !(all_finite(q) && all_finite(v)) {
             return Ok(Status::SafeTorqueOffInput);
         }
