@@ -14,6 +14,7 @@
 //! | [`reduction`] | SVD `Φ₀ = UΣUᵀ`, `M̂ = Σ̂⁻¹`, `Ū`, state map `q = ŪᵀΔθ`, input map `u = ŪᵀSᵀΔτ` |
 //! | [`stiffness`] | least-squares fit of `Ĝ` from inverse dynamics at static poses with the contacts held; `Ĉ` from `Λ` |
 //! | [`reduced_lqr`] | LQR on the reduced model and the fixed weighted pseudo-inverse torque map |
+//! | [`qp`] | the constrained torque map: a per-tick QP (dynamics, friction pyramids, CoP in the soles, effort limits) with `clarabel` |
 //! | [`figures`] | stick-figure pictures of the reduced modes `θ₀ ± α·Ū_i` |
 //!
 //! No function panics on bad input; all return [`ReduceError`].
@@ -24,6 +25,7 @@
 pub mod design;
 pub mod figures;
 pub mod law;
+pub mod qp;
 pub mod reduced_lqr;
 pub mod reduction;
 pub mod stiffness;

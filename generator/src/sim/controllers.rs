@@ -5,6 +5,9 @@
 //!   entry;
 //! - a reduced controller by its config name (`k2`, `k5`):
 //!   [`EngineReduced`], likewise bit-identical to the emitted crate;
+//! - `NAME-qp` for a reduced controller `NAME`: its reduced LQR with the
+//!   host-side QP torque map [`crate::reduce::qp`] (dynamics, friction,
+//!   CoP) instead of the closed-form map; not emitted;
 //! - `pd`: the diagonal-PD baseline, τ = τ₀ − K_pp,ii·δθ_i − K_pv,ii·θ̇_i with
 //!   the gains the diagonal of the same LQR gain's joint columns (Mason
 //!   2014's baseline), saturated at the same effort limits.
@@ -33,6 +36,8 @@ pub enum SimPolicy<'m> {
     },
     /// A reduced controller.
     Reduced(EngineReduced<f64>),
+    /// A reduced controller with the QP torque map.
+    ReducedQp(Box<crate::reduce::qp::QpPolicy<'m>>),
     /// Diagonal PD about (q₀, τ₀).
     Pd {
         /// The model (for q ⊖ q₀).
@@ -62,6 +67,7 @@ impl Policy for SimPolicy<'_> {
         match self {
             SimPolicy::Lqr { law, set, schedule } => status(law.step(*set, *schedule, q, v, tau).map_err(|e| format!("{e:?}"))?),
             SimPolicy::Reduced(law) => status(law.step(q, v, tau).map_err(|e| format!("{e:?}"))?),
+            SimPolicy::ReducedQp(p) => p.tau(q, v, tau),
             SimPolicy::Pd { model, q0, tau0, kp, kd, limit } => {
                 let x = difference(model, q0, q);
                 for i in 0..tau.len() {
@@ -86,7 +92,32 @@ impl Policy for SimPolicy<'_> {
 pub fn names(c: &Controller) -> Vec<String> {
     let mut v = vec!["lqr".to_string(), "pd".to_string()];
     v.extend(c.reduced.iter().map(|r| r.name.clone()));
+    v.extend(c.reduced.iter().map(|r| format!("{}-qp", r.name)));
     v
+}
+
+/// `NAME-qp`: the reduced controller `NAME` with the QP torque map, about
+/// its own design pose, with the simulator's friction coefficient.
+fn qp_policy<'m>(model: &'m Model, c: &Controller, name: &str) -> Option<Result<SimPolicy<'m>, String>> {
+    use crate::reduce::qp::{QpContact, QpOptions, QpPolicy, QpTorqueMap};
+    let base = name.strip_suffix("-qp")?;
+    let (i, d) = c.reduced.iter().enumerate().find(|(_, r)| r.name == base)?;
+    Some((|| {
+        let e = c.schedule.entries.iter().find(|e| e.pose == d.pose).ok_or_else(|| format!("{name}: pose \"{}\" not designed", d.pose))?;
+        let opts = QpOptions { mu: super::contact::ContactParams::default().mu, ..QpOptions::default() };
+        let idx = &c.resolved.sets.get(e.set).ok_or_else(|| format!("{name}: no contact set {}", e.set))?.1;
+        let contacts = idx
+            .iter()
+            .map(|&k| {
+                let rc = &c.resolved.contacts[k];
+                QpContact::new(rc.contact, &rc.corners, opts.cop_margin).map_err(|err| format!("{name}: contact \"{}\": {err}", rc.name))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let map = QpTorqueMap::new(model, d.controller.clone(), contacts, &c.schedule.effort_limit, opts).map_err(|err| format!("{name}: {err}"))?;
+        let joint_pd = c.resolved.reduced.get(i).and_then(|r| r.options.joint_pd);
+        let fallback = EngineReduced::new(model, &d.controller, joint_pd, &c.schedule.effort_limit);
+        Ok(SimPolicy::ReducedQp(Box::new(QpPolicy { model, map, fallback, stats: Default::default() })))
+    })())
 }
 
 /// The policy `name` about pose `pose` of `c` (designed for `model`).
@@ -112,6 +143,9 @@ pub fn policy<'m>(model: &'m Model, c: &Controller, name: &str, pose: &str) -> R
             })
         }
         _ => {
+            if let Some(p) = qp_policy(model, c, name) {
+                return p;
+            }
             let (i, d) = c
                 .reduced
                 .iter()
