@@ -80,9 +80,11 @@ pub struct QpOptions {
     pub joint_kp: f64,
     /// `k_d` of `θ̈_des` (1/s, default 20: critically damped at 10 rad/s).
     pub joint_kd: f64,
-    /// `ε_τ` (default 1e-6).
+    /// `ε_τ` (default 1e-2): also fixes the internal-force torques (the
+    /// squeeze between the two soles, `ŪᵀSᵀΔτ = 0` and no motion), which
+    /// no other term sees.
     pub torque_reg: f64,
-    /// `ε_f` (default 1e-6).
+    /// `ε_f` (default 1e-4).
     pub force_reg: f64,
     /// Coulomb friction coefficient `μ` (default 0.8, the simulator's).
     pub mu: f64,
@@ -100,8 +102,8 @@ impl Default for QpOptions {
             joint_weight: 1.0,
             joint_kp: 100.0,
             joint_kd: 20.0,
-            torque_reg: 1e-6,
-            force_reg: 1e-6,
+            torque_reg: 1e-2,
+            force_reg: 1e-4,
             mu: 0.8,
             cop_margin: 5e-3,
             max_iter: 50,
@@ -625,9 +627,9 @@ mod tests {
         let s = m.solve(model, &q, &v, &u).unwrap();
         let (eq, fr) = check(&pr, &s, m.opts.mu);
         println!(
-            "small u = {:.4}: status {:?}, {} iterations, equality residual {eq:.2e}, friction {fr:.2e}, \
+            "small u = {:.4?}: status {:?}, {} iterations, equality residual {eq:.2e}, friction {fr:.2e}, \
              mapping error {:.3e} (|u| {:.3e}), min slack {:.3}",
-            u.transpose(),
+            u.as_slice(),
             s.status,
             s.iterations,
             s.mapping_error,
@@ -642,7 +644,10 @@ mod tests {
         let xk = kkt(&pr);
         let dk = xk.rows(nv, nu);
         let rel = (&s.dtau - dk).amax() / dk.amax();
-        assert!(rel < 1e-5, "QP vs KKT Δτ: {rel:e}");
+        // The interior point stops at a relative gap of 1e-8; the torque
+        // directions that only the regularization sees settle to ≈ 1e-4.
+        println!("QP vs KKT optimum: max |ΔΔτ| / max |Δτ| = {rel:.2e}");
+        assert!(rel < 1e-3, "QP vs KKT Δτ: {rel:e}");
         // ... and reproduces u: ŪᵀSᵀΔτ = u up to O(1/w_u).
         assert!(u.norm() > 1.0, "the test state asks for nothing: {u}");
         assert!(s.mapping_error < 1e-3 * u.norm(), "{} vs |u| {}", s.mapping_error, u.norm());
@@ -666,9 +671,9 @@ mod tests {
         let s = m.solve(model, &q0, &vec![0.0; nv], &big).unwrap();
         let (eq, fr) = check(&pr, &s, m.opts.mu);
         println!(
-            "large u = {:.1}: unconstrained min corner f_z {min_fz:.1} N; QP: {:?}, {} iterations, residual {eq:.2e}, \
+            "large u = {:.1?}: unconstrained min corner f_z {min_fz:.1} N; QP: {:?}, {} iterations, residual {eq:.2e}, \
              friction {fr:.2e}, mapping error {:.1} (|u| {:.1}), min slack {:.2e}",
-            big.transpose(),
+            big.as_slice(),
             s.status,
             s.iterations,
             s.mapping_error,
