@@ -3,6 +3,7 @@
 //! (or `--pose`), pushes it and prints the outcome, the peak CoM error and
 //! the simulated-time / wall-time ratio. `--max` also bisects the largest
 //! rejected force and compares its impulse with the capture-point bound.
+//! For a `NAME-qp` controller it also prints the QP's cost per tick.
 
 use crate::config::{Config, Controller};
 use crate::sim::controllers::policy;
@@ -90,6 +91,11 @@ pub fn run(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Er
             "capture_bound": cp, "dt": a.dt, "contact": {
                 "k": opts.contact.k, "d": opts.contact.d, "kt": opts.contact.kt, "dt": opts.contact.dt, "mu": opts.contact.mu },
         });
+        if let crate::sim::controllers::SimPolicy::ReducedQp(p) = &bench.policy {
+            let st = p.stats();
+            v["qp"] = json!({ "ticks": st.tick_seconds.len(), "tick_seconds": st.tick_seconds, "solver_seconds": st.solver_seconds,
+                "iterations": st.iterations, "active": st.active, "fallbacks": st.fallbacks, "size": p.map.size() });
+        }
         if let Some((f, runs)) = max {
             v["max_rejected"] = json!({ "force": f, "impulse": f * s.duration, "fraction_of_jcp": f * s.duration / cp.impulse, "runs": runs });
         }
@@ -102,6 +108,10 @@ pub fn run(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Er
         println!("capture-point bound: J_cp = m·ω·d = {:.1} kg · {:.2} /s · {:.3} m = {:.1} N·s", cp.mass, cp.omega, cp.d, cp.impulse);
         if let Some((f, runs)) = max {
             println!("largest rejected: {:.0} N → {:.1} N·s = {:.2} J_cp ({runs} runs)", f, f * s.duration, f * s.duration / cp.impulse);
+        }
+        if let crate::sim::controllers::SimPolicy::ReducedQp(p) = &bench.policy {
+            let (n, eq, ineq) = p.map.size();
+            println!("QP torque map ({n} variables, {eq} equalities, {ineq} inequalities), all runs: {}", p.stats());
         }
     }
     Ok(())
