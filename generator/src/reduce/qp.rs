@@ -93,6 +93,9 @@ pub struct QpOptions {
     pub cop_margin: f64,
     /// Iteration cap of the solver (default 50).
     pub max_iter: u32,
+    /// The unilateral, friction and CoP rows (default on); off only for
+    /// the ablation that tells what they contribute.
+    pub ground_constraints: bool,
 }
 
 impl Default for QpOptions {
@@ -107,6 +110,7 @@ impl Default for QpOptions {
             mu: 0.8,
             cop_margin: 5e-3,
             max_iter: 50,
+            ground_constraints: true,
         }
     }
 }
@@ -265,7 +269,8 @@ impl QpTorqueMap {
         let (nv, nu) = (self.controller.reduction.nv, self.controller.reduction.nu);
         let m: usize = self.contacts.iter().map(|c| c.contact.dim()).sum();
         let limited = self.effort_limit.iter().filter(|&&l| l > 0.0).count();
-        (nv + nu + self.nf(), nv + m, 5 * self.nf() / 3 + 2 * limited)
+        let ground = if self.opts.ground_constraints { 5 * self.nf() / 3 } else { 0 };
+        (nv + nu + self.nf(), nv + m, ground + 2 * limited)
     }
 
     /// The reduced LQR input `u = −K̂·[ŪᵀΔθ; Ūᵀθ̇]` at `(q, v)`.
@@ -365,7 +370,7 @@ impl QpTorqueMap {
         let mut b_in = DVector::zeros(nin);
         let mu = o.mu / std::f64::consts::SQRT_2;
         let mut r = 0;
-        for c in 0..nf / 3 {
+        for c in 0..if o.ground_constraints { nf / 3 } else { 0 } {
             let (x, y, z) = (ifo + 3 * c, ifo + 3 * c + 1, ifo + 3 * c + 2);
             a_in[(r, z)] = -1.0;
             r += 1;
@@ -722,5 +727,36 @@ mod tests {
         assert!(rate < 0.05, "joints still moving: ‖θ̇‖∞ = {rate}");
         let r = b.run(crate::sim::scenario::scenario("push-back").unwrap(), 0.0).unwrap();
         assert!(!matches!(r.outcome, crate::sim::scenario::Outcome::Fall { .. }), "{r:?}");
+    }
+
+    /// What the ground rows contribute: the largest rejected `push-back`
+    /// of `k5-qp` with and without the unilateral/friction/CoP rows.
+    #[test]
+    #[ignore = "minutes of CPU: cargo test --release --lib reduce::qp -- --ignored --nocapture"]
+    fn qp_push_back_with_and_without_the_ground_rows() {
+        use crate::sim::controllers::{policy, SimPolicy};
+        use crate::sim::integrator::SimOptions;
+        use crate::sim::scenario::{feet_of, scenario, Bench, Outcome};
+        let (model, c) = setup();
+        let e = &c.schedule.entries[0];
+        let s = scenario("push-back").unwrap();
+        for ground in [true, false] {
+            let mut pol = policy(model, c, "k5-qp", &e.pose).unwrap();
+            let SimPolicy::ReducedQp(p) = &mut pol else { panic!("not a QP policy") };
+            p.map.opts.ground_constraints = ground;
+            let b = Bench::new(model, &e.q0, feet_of(c, e.set).unwrap(), SimOptions::default(), pol).unwrap();
+            let at = b.run(s, s.force).unwrap();
+            let (f, runs) = b.max_rejected_force(s, 1.0).unwrap();
+            let SimPolicy::ReducedQp(p) = &b.policy else { panic!("not a QP policy") };
+            println!(
+                "k5-qp, ground rows {ground}: {} N at 200 N; largest rejected {f:.0} N = {:.1} N·s ({runs} runs); {}",
+                match &at.outcome { Outcome::Recovered => "recovers".to_string(), o => format!("{o:?}") },
+                f * s.duration,
+                p.stats()
+            );
+            if ground {
+                assert_eq!(at.outcome, Outcome::Recovered);
+            }
+        }
     }
 }
