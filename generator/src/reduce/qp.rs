@@ -749,7 +749,7 @@ mod tests {
             let (f, runs) = b.max_rejected_force(s, 1.0).unwrap();
             let SimPolicy::ReducedQp(p) = &b.policy else { panic!("not a QP policy") };
             println!(
-                "k5-qp, ground rows {ground}: {} N at 200 N; largest rejected {f:.0} N = {:.1} N·s ({runs} runs); {}",
+                "k5-qp, ground rows {ground}: at 200 N {}; largest rejected {f:.0} N = {:.1} N·s ({runs} runs); {}",
                 match &at.outcome { Outcome::Recovered => "recovers".to_string(), o => format!("{o:?}") },
                 f * s.duration,
                 p.stats()
