@@ -93,7 +93,7 @@ pub fn run(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Er
         });
         if let crate::sim::controllers::SimPolicy::ReducedQp(p) = &bench.policy {
             let st = p.stats();
-            v["qp"] = json!({ "ticks": st.tick_seconds.len(), "tick_seconds": st.tick_seconds, "solver_seconds": st.solver_seconds,
+            v["qp"] = json!({ "ticks": st.tick_seconds.len(), "tick_seconds": st.tick_seconds, "solver_seconds": st.solver_seconds, "setup_seconds": st.setup_seconds,
                 "iterations": st.iterations, "active": st.active, "fallbacks": st.fallbacks, "size": p.map.size() });
         }
         if let Some((f, runs)) = max {

@@ -180,9 +180,13 @@ pub struct QpSolution {
     pub status: SolverStatus,
     /// Interior-point iterations.
     pub iterations: u32,
-    /// The solver's own time (s): setup, factorizations, iterations.
+    /// The solver's own time (s, clarabel's `solve_time`): setup,
+    /// factorizations, iterations.
     pub solver_seconds: f64,
-    /// The whole tick (s): dynamics, assembly and solve.
+    /// The solver's setup (s): `DefaultSolver::new` (equilibration, KKT
+    /// ordering and symbolic factorization), part of `solver_seconds`.
+    pub setup_seconds: f64,
+    /// The whole tick (s): dynamics, assembly, setup and solve.
     pub tick_seconds: f64,
     /// Smallest inequality slack `b − Ax` (N or N·m): ≈ 0 when a friction,
     /// unilateral/CoP or effort constraint is active.
@@ -413,8 +417,10 @@ impl QpTorqueMap {
         let b: Vec<f64> = pr.b_eq.iter().chain(pr.b_in.iter()).copied().collect();
         let cones = [SupportedConeT::ZeroConeT(neq), SupportedConeT::NonnegativeConeT(nin)];
         let settings = DefaultSettings { verbose: false, max_iter: self.opts.max_iter, ..DefaultSettings::default() };
+        let t_setup = std::time::Instant::now();
         let mut solver = DefaultSolver::new(&p, pr.c.as_slice(), &a, &b, &cones, settings)
             .map_err(|e| ReduceError::InvalidArgument(format!("QP setup: {e}")))?;
+        let setup_seconds = t_setup.elapsed().as_secs_f64();
         solver.solve();
         let sol = &solver.solution;
         if !matches!(sol.status, SolverStatus::Solved | SolverStatus::AlmostSolved) {
@@ -441,6 +447,7 @@ impl QpTorqueMap {
             status: sol.status,
             iterations: sol.iterations,
             solver_seconds: sol.solve_time,
+            setup_seconds,
             tick_seconds: t0.elapsed().as_secs_f64(),
             min_slack: slack.iter().copied().fold(f64::INFINITY, f64::min),
         })
@@ -460,6 +467,8 @@ pub struct QpStats {
     pub tick_seconds: Vec<f64>,
     /// The solver's own seconds.
     pub solver_seconds: Vec<f64>,
+    /// The solver setup's seconds.
+    pub setup_seconds: Vec<f64>,
     /// Iterations.
     pub iterations: Vec<u32>,
     /// Ticks with an active inequality (min slack < 1e-6).
@@ -480,10 +489,11 @@ impl std::fmt::Display for QpStats {
         let max_it = self.iterations.iter().copied().max().unwrap_or(0);
         write!(
             f,
-            "{n} QP ticks: median tick {:.1} µs (solver {:.1} µs), iterations median {} max {max_it}, \
+            "{n} QP ticks: median tick {:.1} µs (solver {:.1} µs, of which setup {:.1} µs), iterations median {} max {max_it}, \
              {} with an active constraint, {} fallbacks",
             median(&self.tick_seconds).unwrap_or(0.0) * 1e6,
             median(&self.solver_seconds).unwrap_or(0.0) * 1e6,
+            median(&self.setup_seconds).unwrap_or(0.0) * 1e6,
             median(&self.iterations).unwrap_or(0),
             self.active,
             self.fallbacks
@@ -515,6 +525,7 @@ impl QpPolicy<'_> {
                 if let Ok(mut st) = self.stats.lock() {
                     st.tick_seconds.push(s.tick_seconds);
                     st.solver_seconds.push(s.solver_seconds);
+                    st.setup_seconds.push(s.setup_seconds);
                     st.iterations.push(s.iterations);
                     if s.min_slack < 1e-6 {
                         st.active += 1;
