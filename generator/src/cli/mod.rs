@@ -147,7 +147,7 @@ enum Command {
         /// push-back, push-back-150, push-front, push-side or push-shoulder.
         #[arg(long)]
         scenario: String,
-        /// lqr, lqr-momentum (the config re-designed with that kind), pd, or a [[reduced]] name.
+        /// lqr, lqr-momentum (the config re-designed with that kind), pd, a [[reduced]] name, or NAME-qp (that reduced controller with the QP torque map).
         #[arg(long, default_value = "lqr")]
         controller: String,
         /// Gain-table pose (default: the first).

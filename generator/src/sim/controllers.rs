@@ -92,8 +92,14 @@ impl Policy for SimPolicy<'_> {
 pub fn names(c: &Controller) -> Vec<String> {
     let mut v = vec!["lqr".to_string(), "pd".to_string()];
     v.extend(c.reduced.iter().map(|r| r.name.clone()));
-    v.extend(c.reduced.iter().map(|r| format!("{}-qp", r.name)));
     v
+}
+
+/// The QP-map variants `NAME-qp` of the reduced controllers, which
+/// [`policy`] also knows. Not in [`names`], so `tauforge benchmark` keeps
+/// its table and its cost (a QP tick costs ≈ 1.5 ms on the host).
+pub fn qp_names(c: &Controller) -> Vec<String> {
+    c.reduced.iter().map(|r| format!("{}-qp", r.name)).collect()
 }
 
 /// `NAME-qp`: the reduced controller `NAME` with the QP torque map, about
@@ -151,7 +157,7 @@ pub fn policy<'m>(model: &'m Model, c: &Controller, name: &str, pose: &str) -> R
                 .iter()
                 .enumerate()
                 .find(|(_, r)| r.name == name)
-                .ok_or_else(|| format!("no controller \"{name}\" (known: {})", names(c).join(", ")))?;
+                .ok_or_else(|| format!("no controller \"{name}\" (known: {})", [names(c), qp_names(c)].concat().join(", ")))?;
             let joint_pd = c.resolved.reduced.get(i).and_then(|r| r.options.joint_pd);
             Ok(SimPolicy::Reduced(EngineReduced::new(model, &d.controller, joint_pd, &c.schedule.effort_limit)))
         }
