@@ -51,6 +51,9 @@
 //!   the optimum has `ŪᵀSᵀΔτ − u = O(1/w_u)` and the joint term acts in
 //!   what `u` leaves free, like `N` in the closed form. When a sole would
 //!   tip or slip, the mapping error is what gives.
+//! - The QP assumes rigid contacts, like the design; the simulator's are
+//!   stiff springs (10⁶ N/m per corner), so the applied corner loads
+//!   follow the QP's only approximately, hence the CoP margin.
 //!
 //! Size for `n_c` corners and `l` limited joints: `NV + NU + 3n_c`
 //! variables, `NV + m` equalities (`m` contact rows), `5n_c + 2l`
