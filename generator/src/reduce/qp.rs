@@ -644,6 +644,9 @@ mod tests {
         let u = m.reduced_input(&q, &v).unwrap();
         let pr = m.problem(model, &q, &v, &u).unwrap();
         let s = m.solve(model, &q, &v, &u).unwrap();
+        let nnz = |x: &DMatrix<f64>| x.iter().filter(|v| **v != 0.0).count();
+        let p_upper = (0..pr.p.ncols()).map(|j| (0..=j).filter(|&i| pr.p[(i, j)] != 0.0).count()).sum::<usize>();
+        println!("nonzeros: P upper {p_upper}, A_eq {}, A_in {}", nnz(&pr.a_eq), nnz(&pr.a_in));
         let (eq, fr) = check(&pr, &s, m.opts.mu);
         println!(
             "small u = {:.4?}: status {:?}, {} iterations, equality residual {eq:.2e}, friction {fr:.2e}, \
