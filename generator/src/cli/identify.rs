@@ -189,11 +189,14 @@ mod tests {
                 force: 2.0,
                 moment: 0.2,
                 torque: 0.2,
+                encoder: 2e-5,
+                imu: 1.7e-4,
                 seed: 5,
             },
         )
         .unwrap();
         let log = Log {
+            calibration: vec![],
             contacts: vec!["l_sole".into(), "r_sole".into()],
             measured_joints: Some(
                 cad.joint_names()

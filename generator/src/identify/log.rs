@@ -10,7 +10,8 @@
 //!     { "t": 0.0, "q": [x, y, z, qx, qy, qz, qw, θ₁, …],
 //!       "v": [..], "tau": [..], "wrenches": [[fx, fy, fz, nx, ny, nz], [..]],
 //!       "imu": [qx, qy, qz, qw] }
-//!   ]
+//!   ],
+//!   "calibration": [ { "joints": [θ₁, …], "imu": [qx, qy, qz, qw] } ]
 //! }
 //! ```
 //!
@@ -25,8 +26,18 @@
 //! - `wrenches` (optional): one 6-vector per frame of `contacts`, the
 //!   force and moment of the ground on the sole, in the sole frame about
 //!   its origin;
-//! - `imu` (optional): the IMU's world orientation (for the kinematic
-//!   calibration, not used by the inertial identification).
+//! - `imu` (optional): the orientation of the model frame `imu` in the
+//!   world (z up), as the IMU's attitude filter gives it (for the
+//!   kinematic calibration);
+//! - `q` holds the joint angles as the sensors read them (zero offsets
+//!   included: the calibration estimates `δ` with `θ = θ_measured + δ`)
+//!   and the base pose as the robot's state estimator gives it;
+//! - `calibration` (optional): static poses with both soles flat on the
+//!   floor and parallel (same yaw), at different spots, each with its
+//!   measured joint angles (dim NQ − 7) and IMU orientation. When absent,
+//!   the calibration uses the `samples` that have an `imu` (held feet:
+//!   flat and parallel too, but one placement only, which leaves most
+//!   offsets unidentifiable, see [`super::calibration`]).
 //!
 //! Filtered differentiation: at each sample a quadratic is fitted by least
 //! squares to `q_j ⊖ q_c` over the `2k + 1` samples around it (a
@@ -64,6 +75,15 @@ pub struct LogSample {
     pub imu: Option<[f64; 4]>,
 }
 
+/// A static calibration pose (see the module doc).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CalibrationPose {
+    /// Measured joint angles (dim NQ − 7).
+    pub joints: Vec<f64>,
+    /// IMU orientation quaternion (x, y, z, w).
+    pub imu: [f64; 4],
+}
+
 /// A log (see the module doc).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Log {
@@ -75,6 +95,9 @@ pub struct Log {
     pub measured_joints: Option<Vec<String>>,
     /// The samples.
     pub samples: Vec<LogSample>,
+    /// Static calibration poses, optional.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub calibration: Vec<CalibrationPose>,
 }
 
 fn log_err(source: &str, reason: impl Into<String>) -> IdentifyError {
@@ -318,6 +341,10 @@ mod tests {
         let log = Log {
             contacts: vec!["l_sole".into(), "r_sole".into()],
             measured_joints: Some(vec!["l_knee_pitch".into()]),
+            calibration: vec![CalibrationPose {
+                joints: vec![0.5; model.nq - 7],
+                imu: [0.0, 0.0, 0.0, 1.0],
+            }],
             samples: traj
                 .iter()
                 .enumerate()
@@ -348,6 +375,7 @@ mod tests {
         let log = Log {
             contacts: vec![],
             measured_joints: None,
+            calibration: vec![],
             samples: vec![
                 LogSample {
                     t: 0.0,

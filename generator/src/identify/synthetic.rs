@@ -28,6 +28,7 @@
 //!   encoders is a separate matter, see the crate README).
 
 use super::estimate::tsvd_solve;
+use super::log::{CalibrationPose, Log, LogSample};
 use super::partial::Sample;
 use super::IdentifyError;
 use crate::control::nominal::{nominal_pose_flat, NominalOptions};
@@ -98,12 +99,32 @@ pub struct TrueRobot {
     pub mass_scale: Vec<f64>,
     /// CoM shift per body (m, body frame).
     pub com_shift: Vec<[f64; 3]>,
+    /// Joint-angle offsets (rad, dim NQ − 7, `q[7..]` order): the sensors
+    /// read `θ_measured = θ_true − δ` (the lecture's potentiometer zero
+    /// drift). Non-zero on the leg joints between the base and the soles
+    /// only (the joints the feet-flat / feet-parallel calibration reaches).
+    pub joint_offsets: Vec<f64>,
 }
 
 /// A "true" robot from `cad` (see the module doc): per body a mass factor
 /// uniform in `[1.2, 1.8]` and a CoM shift with components uniform in
-/// `±max_shift`, drawn from `seed` and the body's side-free name.
+/// `±max_shift`, drawn from `seed` and the body's side-free name; per leg
+/// joint (on the paths from the base to `l_sole` and `r_sole`, when both
+/// frames exist) an offset of 1° to 3° of random sign, drawn from `seed`
+/// and the joint name (not mirrored: zero drifts are independent).
 pub fn true_robot(cad: &Model, seed: u64, max_shift: f64) -> TrueRobot {
+    let mut joint_offsets = vec![0.0; cad.nq.saturating_sub(7)];
+    for iq in leg_joints(cad) {
+        let name = &cad
+            .bodies
+            .iter()
+            .find(|b| b.idx_q == iq && b.kind != JointKind::FreeFlyer)
+            .map(|b| b.joint_name.clone())
+            .unwrap_or_default();
+        let mut g = SplitMix::new(seed ^ fnv(name) ^ 0x0FF5_E7);
+        let mag = g.uniform(1.0, 3.0).to_radians();
+        joint_offsets[iq - 7] = if g.uniform(0.0, 1.0) < 0.5 { -mag } else { mag };
+    }
     let mut model = cad.clone();
     let mut mass_scale = Vec::new();
     let mut com_shift = Vec::new();
@@ -137,6 +158,19 @@ pub fn true_robot(cad: &Model, seed: u64, max_shift: f64) -> TrueRobot {
         model,
         mass_scale,
         com_shift,
+        joint_offsets,
+    }
+}
+
+/// `q` indices of the joints on the paths from the base to `l_sole` and
+/// `r_sole` (empty when a frame is missing).
+pub fn leg_joints(model: &Model) -> Vec<usize> {
+    match super::calibration::CalibrationProblem::for_feet(model, "imu", ["l_sole", "r_sole"])
+        .or_else(|_| {
+            super::calibration::CalibrationProblem::for_feet(model, "l_sole", ["l_sole", "r_sole"])
+        }) {
+        Ok(p) => p.unknowns,
+        Err(_) => Vec::new(),
     }
 }
 
@@ -496,6 +530,11 @@ pub struct Noise {
     pub moment: f64,
     /// Joint torques (N·m).
     pub torque: f64,
+    /// Joint-angle sensors (rad), on the logged (measured) angles.
+    pub encoder: f64,
+    /// IMU orientation (rad): the logged orientation is the true one
+    /// times `exp(n)`, `n` with this standard deviation per axis.
+    pub imu: f64,
     /// Seed.
     pub seed: u64,
 }
@@ -548,6 +587,321 @@ pub fn log_trial(truth: &Model, exc: &Excitation, noise: &Noise) -> Result<Trial
     })
 }
 
+/// The robot's world orientation of frame `imu` at the true `q`, rotated
+/// by the noise `exp(n)` in its own axes, as a quaternion `(x, y, z, w)`.
+fn imu_reading(
+    model: &Model,
+    data: &mut Data<f64>,
+    q: &[f64],
+    imu: usize,
+    sd: f64,
+    g: &mut SplitMix,
+) -> [f64; 4] {
+    forward_kinematics(model, data, q);
+    let m = frame_placement(model, data, imu);
+    let n = [sd * g.normal(), sd * g.normal(), sd * g.normal()];
+    let (dr, _) = crate::engine::configuration::exp_se3(&[0.0; 3], &n);
+    crate::engine::configuration::rot_to_quat(&crate::engine::spatial::mul_mm(&m.rot, &dr))
+}
+
+fn imu_frame(model: &Model) -> Result<usize, IdentifyError> {
+    model
+        .frame_id("imu")
+        .ok_or_else(|| IdentifyError::UnknownFrame {
+            model: model.name.clone(),
+            frame: "imu".into(),
+        })
+}
+
+/// The log a robot with sensors `noise` writes of `trial` (log period
+/// `dt`): `q` with the joint angles as measured, `θ_true − δ` plus
+/// encoder noise, and the base pose as the robot's state estimator gives
+/// it (here the true one: the estimator is not simulated); the noisy
+/// torques and sole wrenches of the trial; the pelvis IMU's orientation
+/// with noise. `measured_joints` names the joints whose torque is
+/// measured (`None`: all).
+pub fn to_log(
+    truth: &TrueRobot,
+    trial: &Trial,
+    dt: f64,
+    noise: &Noise,
+    measured_joints: Option<Vec<String>>,
+) -> Result<Log, IdentifyError> {
+    let model = &truth.model;
+    let imu = imu_frame(model)?;
+    let mut g = SplitMix::new(noise.seed ^ 0x5E45_0A5E);
+    let mut data = Data::<f64>::new(model);
+    let mut samples = Vec::with_capacity(trial.samples.len());
+    for (k, s) in trial.samples.iter().enumerate() {
+        let reading = imu_reading(model, &mut data, &s.q, imu, noise.imu, &mut g);
+        let mut q = s.q.clone();
+        for (j, x) in q.iter_mut().skip(7).enumerate() {
+            *x -= truth.joint_offsets[j];
+            *x += noise.encoder * g.normal();
+        }
+        samples.push(LogSample {
+            t: k as f64 * dt,
+            q,
+            v: None,
+            tau: Some(s.tau.clone()),
+            wrenches: Some(
+                s.wrenches
+                    .chunks(6)
+                    .map(|c| [c[0], c[1], c[2], c[3], c[4], c[5]])
+                    .collect(),
+            ),
+            imu: Some(reading),
+        });
+    }
+    Ok(Log {
+        contacts: vec!["l_sole".into(), "r_sole".into()],
+        measured_joints,
+        calibration: Vec::new(),
+        samples,
+    })
+}
+
+/// Ranges of the static calibration poses of [`calibration_poses`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PoseRanges {
+    /// Squat: the floor raised towards the pelvis by up to this (m).
+    pub squat: f64,
+    /// Pelvis roll and pitch, each uniform in `±tilt` (rad).
+    pub tilt: f64,
+    /// Common yaw of both (parallel) feet relative to the pelvis (rad).
+    pub yaw: f64,
+    /// Fore-aft displacement of each foot from its nominal spot (m).
+    pub step: f64,
+    /// Lateral displacement of each foot, outward, in `[−step_in, step_out]` (m).
+    pub step_in: f64,
+    /// See `step_in`.
+    pub step_out: f64,
+}
+
+impl Default for PoseRanges {
+    fn default() -> Self {
+        PoseRanges {
+            squat: 0.12,
+            tilt: 0.12,
+            yaw: 0.2,
+            step: 0.12,
+            step_in: 0.02,
+            step_out: 0.10,
+        }
+    }
+}
+
+/// Static calibration poses of `model` (true configurations), the
+/// lecture's "easily enforced kinematic constraints": both soles flat on
+/// one horizontal floor and parallel (same yaw), at different spots — a
+/// squat, a sway or lean of the pelvis, one foot stepped forward, back or
+/// out and put down flat. Per pose, drawn from `seed`: floor height, pelvis
+/// roll and pitch, common foot yaw and each foot's spot (`ranges`); both
+/// legs by a 12-D Newton inverse kinematics from knees-bent. A pose is kept
+/// when it converges, every joint stays 5° inside its limits, and the
+/// whole-body CoM projects inside the support (inside a sole rectangle
+/// swept along the segment between the soles, a subset of the convex hull;
+/// the sole half-sizes from the `{sole}_{fl,fr,rl,rr}` corner frames). The
+/// variety of configurations is what makes the offsets identifiable: with
+/// the feet held at one placement (the excitation trials) they are not
+/// (see the calibration test).
+pub fn calibration_poses(
+    model: &Model,
+    count: usize,
+    seed: u64,
+    ranges: &PoseRanges,
+) -> Result<Vec<Vec<f64>>, IdentifyError> {
+    let contacts = soles(model)?;
+    let (fl, fr) = (contacts[0].frame(), contacts[1].frame());
+    let names = [
+        "hip_yaw",
+        "hip_roll",
+        "hip_pitch",
+        "knee_pitch",
+        "ankle_pitch",
+        "ankle_roll",
+    ];
+    let mut legs_q = Vec::new();
+    for side in ["l", "r"] {
+        for j in names {
+            legs_q.push(joint_q(model, &format!("{side}_{j}"))?);
+        }
+    }
+    let legs_v: Vec<usize> = legs_q
+        .iter()
+        .map(|&iq| {
+            model
+                .bodies
+                .iter()
+                .find(|b| b.idx_q == iq && b.kind != JointKind::FreeFlyer)
+                .map(|b| b.idx_v)
+                .unwrap_or(0)
+        })
+        .collect();
+    let mut q0 = model.neutral();
+    for side in ["l", "r"] {
+        q0[joint_q(model, &format!("{side}_hip_pitch"))?] = -0.12;
+        q0[joint_q(model, &format!("{side}_knee_pitch"))?] = 0.24;
+        q0[joint_q(model, &format!("{side}_ankle_pitch"))?] = -0.12;
+    }
+    let mut data = Data::<f64>::new(model);
+    forward_kinematics(model, &mut data, &q0);
+    let (l0, r0) = (
+        frame_placement(model, &data, fl),
+        frame_placement(model, &data, fr),
+    );
+    // Sole half-sizes from the corner frames.
+    let mut half = [f64::MAX; 2];
+    for (sole, base) in [("l_sole", &l0), ("r_sole", &r0)] {
+        let (mut hx, mut hy) = (0.0f64, 0.0f64);
+        for c in ["fl", "fr", "rl", "rr"] {
+            let id = model.frame_id(&format!("{sole}_{c}")).ok_or_else(|| {
+                IdentifyError::UnknownFrame {
+                    model: model.name.clone(),
+                    frame: format!("{sole}_{c}"),
+                }
+            })?;
+            let p = frame_placement(model, &data, id);
+            let d = mul_mtv(&base.rot, &sub3(&p.trans, &base.trans));
+            hx = hx.max(d[0].abs());
+            hy = hy.max(d[1].abs());
+        }
+        half = [half[0].min(hx), half[1].min(hy)];
+    }
+    let mut g = SplitMix::new(seed);
+    let mut out = Vec::with_capacity(count);
+    let mut jbuf = vec![0.0; 6 * model.nv];
+    let mut attempts = 0;
+    while out.len() < count {
+        attempts += 1;
+        if attempts > 50 * count + 100 {
+            return Err(IdentifyError::Synthetic(format!(
+                "only {} of {count} calibration poses found in {attempts} attempts",
+                out.len()
+            )));
+        }
+        let floor = l0.trans[2] + g.uniform(0.0, ranges.squat);
+        let rp = crate::model::pose::rpy_to_rot([
+            g.uniform(-ranges.tilt, ranges.tilt),
+            g.uniform(-ranges.tilt, ranges.tilt),
+            0.0,
+        ]);
+        let rf = crate::model::pose::rpy_to_rot([0.0, 0.0, g.uniform(-ranges.yaw, ranges.yaw)]);
+        let spot = |g: &mut SplitMix, p: &[f64; 3], out_sign: f64| {
+            [
+                p[0] + g.uniform(-ranges.step, ranges.step),
+                p[1] + out_sign * g.uniform(-ranges.step_in, ranges.step_out),
+                floor,
+            ]
+        };
+        let targets = [
+            Se3 {
+                rot: rf,
+                trans: spot(&mut g, &l0.trans, 1.0),
+            },
+            Se3 {
+                rot: rf,
+                trans: spot(&mut g, &r0.trans, -1.0),
+            },
+        ];
+        let mut q = q0.clone();
+        q[3..7].copy_from_slice(&crate::engine::configuration::rot_to_quat(&rp));
+        let mut converged = false;
+        for _ in 0..40 {
+            forward_kinematics(model, &mut data, &q);
+            let mut e = DVector::zeros(12);
+            for (s, (f, t)) in [fl, fr].iter().zip(&targets).enumerate() {
+                let cur = frame_placement(model, &data, *f);
+                let dr = mul_mtm(&cur.rot, &t.rot);
+                let dp = mul_mtv(&cur.rot, &sub3(&t.trans, &cur.trans));
+                let (ev, ew) = log_se3(&dr, &dp);
+                for k in 0..3 {
+                    e[6 * s + k] = ev[k];
+                    e[6 * s + 3 + k] = ew[k];
+                }
+            }
+            if e.amax() < 1e-12 {
+                converged = true;
+                break;
+            }
+            let mut jac = DMatrix::zeros(12, 12);
+            for (s, f) in [fl, fr].iter().enumerate() {
+                frame_jacobian(model, &mut data, &q, *f, ReferenceFrame::Local, &mut jbuf);
+                let full = DMatrix::from_row_slice(6, model.nv, &jbuf);
+                for (c, &iv) in legs_v.iter().enumerate() {
+                    jac.view_mut((6 * s, c), (6, 1)).copy_from(&full.column(iv));
+                }
+            }
+            let Some(step) = jac.lu().solve(&e) else {
+                break;
+            };
+            let scale = (0.3 / step.amax()).min(1.0);
+            for (c, &iq) in legs_q.iter().enumerate() {
+                q[iq] += scale * step[c];
+            }
+        }
+        if !converged {
+            continue;
+        }
+        let margin = 5f64.to_radians();
+        let inside = legs_q.iter().all(|&iq| {
+            let b = model
+                .bodies
+                .iter()
+                .find(|b| b.idx_q == iq && b.kind != JointKind::FreeFlyer);
+            match b.map(|b| (b.limits.lower, b.limits.upper)) {
+                Some((Some(lo), Some(hi))) => q[iq] > lo + margin && q[iq] < hi - margin,
+                _ => true,
+            }
+        });
+        if !inside {
+            continue;
+        }
+        // Static balance: CoM inside the swept sole rectangle.
+        let c = crate::engine::com::center_of_mass(model, &mut data, &q);
+        let (pl, pr) = (&targets[0].trans, &targets[1].trans);
+        let cl = mul_mtv(&rf, &sub3(&c, pl));
+        let d = mul_mtv(&rf, &sub3(pr, pl));
+        let balanced = (0..=20).any(|k| {
+            let s = k as f64 / 20.0;
+            (cl[0] - s * d[0]).abs() < half[0] - 0.02 && (cl[1] - s * d[1]).abs() < half[1] - 0.01
+        });
+        if !balanced {
+            continue;
+        }
+        out.push(q);
+    }
+    Ok(out)
+}
+
+/// The calibration entries a robot with sensors `noise` logs at the static
+/// true poses `poses`: measured joint angles `θ_true − δ` plus encoder
+/// noise, and the pelvis IMU orientation with noise.
+pub fn calibration_log(
+    truth: &TrueRobot,
+    poses: &[Vec<f64>],
+    noise: &Noise,
+) -> Result<Vec<CalibrationPose>, IdentifyError> {
+    let model = &truth.model;
+    let imu = imu_frame(model)?;
+    let mut g = SplitMix::new(noise.seed ^ 0xCA11_B4A7);
+    let mut data = Data::<f64>::new(model);
+    let mut out = Vec::with_capacity(poses.len());
+    for q in poses {
+        let reading = imu_reading(model, &mut data, q, imu, noise.imu, &mut g);
+        let joints = q[7..]
+            .iter()
+            .zip(&truth.joint_offsets)
+            .map(|(x, d)| x - d + noise.encoder * g.normal())
+            .collect();
+        out.push(CalibrationPose {
+            joints,
+            imu: reading,
+        });
+    }
+    Ok(out)
+}
+
 /// Centre of pressure `(x, y)` in the sole frame of a sole wrench
 /// `[f; n]` about the sole origin, and its normal force: `x = −n_y/f_z`,
 /// `y = n_x/f_z`.
@@ -571,6 +925,8 @@ mod tests {
         force: 2.0,
         moment: 0.2,
         torque: 0.2,
+        encoder: 2e-5,
+        imu: 1.7e-4,
         seed: 0,
     };
 
