@@ -4,23 +4,36 @@
 //! [`crate::identify::log`]) and write an updated URDF that `tauforge
 //! generate` takes as it is.
 //!
-//! Pipeline: the log's samples (velocities and accelerations by filtered
+//! Pipeline: first the kinematic calibration
+//! ([`crate::identify::calibration`]) of the joint offsets between the base
+//! and the two contact frames, from the IMU and the feet-flat /
+//! feet-parallel constraints over the log's `calibration` poses (or its
+//! samples with an `imu`), truncated at condition number 1e3; the offsets
+//! are added to the logged joint angles. Then the log's samples
+//! (velocities and accelerations by filtered
 //! differentiation when not logged), partial force measurement with the
 //! logged wrenches and torques (unlogged ones unmeasured), the "gradient"
 //! estimator (bounded, from the CAD values, masses ≥ 1 g and ≤ 3× CAD,
 //! |c| ≤ 0.5 m) truncated at `--max-cond`, optionally with the left/right
 //! symmetry constraint. The first two thirds of the samples identify, the
 //! last third cross-validates (all samples identify when there are fewer
-//! than 30). The report holds the lecture's results table and a per-link
-//! table.
+//! than 30). The written URDF carries the identified inertials and the
+//! offsets folded into the joint origins
+//! ([`crate::identify::urdf_write::write_joint_offsets`]), so its `q` is
+//! the sensors' reading. The report holds the calibration (offsets, cost
+//! before and after, identifiability), the lecture's results table and a
+//! per-link table.
 
 use super::RobotArgs;
+use crate::identify::calibration::{calibrate, samples_from_log, Calibration, CalibrationProblem};
 use crate::identify::estimate::{bounded, results_table, rms_error, Bounds, Factored, Symmetry};
+use crate::identify::log::Log;
 use crate::identify::log::{read_log, to_samples};
 use crate::identify::partial::stack;
 use crate::identify::regressor::{com_of, parameters, with_parameters, ParamLayout};
-use crate::identify::urdf_write::write_inertials;
+use crate::identify::urdf_write::{write_inertials, write_joint_offsets};
 use crate::model::urdf::load;
+use crate::model::Model;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -33,6 +46,48 @@ pub struct IdentifyOptions {
     pub symmetric: bool,
     /// Half window of the filtered differentiation (samples).
     pub half_window: usize,
+    /// Calibrate the joint offsets first (needs IMU data and the IMU frame).
+    pub calibrate: bool,
+    /// Model frame of the IMU.
+    pub imu_frame: String,
+}
+
+/// Maximum condition number of the calibration's Gauss–Newton steps.
+pub const CALIBRATION_MAX_COND: f64 = 1e3;
+
+/// The calibration of `log` (module doc), or why there is none; the
+/// estimated offsets are added to the logged joint angles.
+fn calibrate_log(
+    cad: &Model,
+    log: &mut Log,
+    source: &str,
+    imu_frame: &str,
+) -> Result<Result<(CalibrationProblem, Calibration, usize), String>, Box<dyn std::error::Error>> {
+    if cad.frame_id(imu_frame).is_none() {
+        return Ok(Err(format!("model has no IMU frame {imu_frame}")));
+    }
+    let soles: Vec<&str> = if log.contacts.len() == 2 {
+        log.contacts.iter().map(|s| s.as_str()).collect()
+    } else {
+        vec!["l_sole", "r_sole"]
+    };
+    let problem = match CalibrationProblem::for_feet(cad, imu_frame, [soles[0], soles[1]]) {
+        Ok(p) => p,
+        Err(e) => return Ok(Err(e.to_string())),
+    };
+    let samples = samples_from_log(cad, log, source)?;
+    if samples.is_empty() {
+        return Ok(Err("the log has no IMU data".into()));
+    }
+    let c = calibrate(cad, &problem, &samples, CALIBRATION_MAX_COND)?;
+    for s in log.samples.iter_mut() {
+        for (i, &iq) in problem.unknowns.iter().enumerate() {
+            if let Some(x) = s.q.get_mut(iq) {
+                *x += c.offsets[i];
+            }
+        }
+    }
+    Ok(Ok((problem, c, samples.len())))
 }
 
 /// Runs the identification and writes `out` (and `report`).
@@ -46,8 +101,29 @@ pub fn run(
     let cad = load(&robot.urdf, &robot.load_options())?;
     let text = std::fs::read_to_string(&robot.urdf)
         .map_err(|e| format!("{}: {e}", robot.urdf.display()))?;
-    let log = read_log(log_path)?;
+    let mut log = read_log(log_path)?;
     let source = log_path.display().to_string();
+    let calibration = if opts.calibrate {
+        calibrate_log(&cad, &mut log, &source, &opts.imu_frame)?
+    } else {
+        Err("--no-calibrate".to_string())
+    };
+    let joint_name = |iq: usize| {
+        cad.bodies
+            .iter()
+            .find(|b| b.idx_q == iq && b.kind != crate::model::JointKind::FreeFlyer)
+            .map(|b| b.joint_name.clone())
+            .unwrap_or_default()
+    };
+    let offsets: Vec<(String, f64)> = match &calibration {
+        Ok((p, c, _)) => p
+            .unknowns
+            .iter()
+            .zip(&c.offsets)
+            .map(|(&iq, &d)| (joint_name(iq), d))
+            .collect(),
+        Err(_) => Vec::new(),
+    };
     let (samples, split) = to_samples(&cad, &log, opts.half_window, &source)?;
     let layout = ParamLayout::new(&cad, false);
     let n = samples.len();
@@ -74,13 +150,9 @@ pub fn run(
         bounded(&f, &bounds, opts.max_cond, &prior)?.phi
     };
     let identified = with_parameters(&cad, &layout, &phi)?;
-    let written = write_inertials(
-        &text,
-        &robot.urdf.display().to_string(),
-        &cad,
-        &identified,
-        false,
-    )?;
+    let urdf_name = robot.urdf.display().to_string();
+    let written = write_inertials(&text, &urdf_name, &cad, &identified, false)?;
+    let written = write_joint_offsets(&written, &urdf_name, &cad, &offsets)?;
     std::fs::write(out, written).map_err(|e| format!("{}: {e}", out.display()))?;
     let mut md = String::new();
     writeln!(md, "# Identification of {}\n", cad.name)?;
@@ -123,6 +195,33 @@ pub fn run(
             rms_error(v, &phi),
             rms_error(v, &prior)
         )?;
+    }
+    writeln!(md, "\n## Kinematic calibration\n")?;
+    match &calibration {
+        Ok((_, c, n)) => {
+            writeln!(
+                md,
+                "- {n} poses (IMU vertical, both soles flat, parallel, at one height); Gauss–Newton, {} iterations, truncated at condition number {CALIBRATION_MAX_COND:e}: {} of {} directions kept, Jacobian condition number {:.3e}",
+                c.iterations,
+                c.kept,
+                c.offsets.len(),
+                c.sigma.first().copied().unwrap_or(0.0) / c.sigma.last().copied().unwrap_or(f64::MIN_POSITIVE)
+            )?;
+            writeln!(
+                md,
+                "- cost (sum of squared residuals): before {:.4e}, after {:.4e}",
+                c.cost_before, c.cost_after
+            )?;
+            writeln!(
+                md,
+                "\n| joint | offset δ (°) | share in kept directions |\n|---|---|---|"
+            )?;
+            for ((name, d), share) in offsets.iter().zip(&c.identifiability) {
+                writeln!(md, "| {name} | {:.4} | {share:.4} |", d.to_degrees())?;
+            }
+            writeln!(md, "\nθ_true = θ_measured + δ; the offsets are folded into the joint origins of the written URDF (its q is the sensors' reading).")?;
+        }
+        Err(why) => writeln!(md, "- not calibrated: {why}")?,
     }
     writeln!(md, "\n## Results table\n")?;
     let vals: Vec<_> = val.iter().collect();
@@ -169,61 +268,45 @@ pub fn run(
 
 #[cfg(test)]
 mod tests {
-    use crate::identify::log::{Log, LogSample};
     use crate::identify::regressor::tests::humanoid;
-    use crate::identify::synthetic::{log_trial, true_robot, Excitation, Noise};
+    use crate::identify::synthetic::{
+        calibration_log, calibration_poses, log_trial, to_log, true_robot, Excitation, Noise,
+        PoseRanges,
+    };
     use crate::model::urdf::{load, LoadOptions};
+    use crate::model::JointKind;
 
+    /// The whole workflow on a true robot with joint offsets: a log with
+    /// measured (offset, noisy) angles, the pelvis IMU and 40 calibration
+    /// poses → `tauforge identify` → a URDF whose offsets, read back from
+    /// its joint origins, are within 0.2° of the truth and whose mass is
+    /// within 1 % → `tauforge generate` takes it.
     #[test]
-    fn identify_cli_writes_heavier_urdf() {
+    fn identify_cli_calibrates_writes_offsets_and_heavier_urdf() {
         let cad = humanoid();
         let truth = true_robot(&cad, 1, 0.02);
         let exc = Excitation {
             duration: 4.0,
             ..Excitation::trial(21)
         };
-        let trial = log_trial(
-            &truth.model,
-            &exc,
-            &Noise {
-                force: 2.0,
-                moment: 0.2,
-                torque: 0.2,
-                encoder: 2e-5,
-                imu: 1.7e-4,
-                seed: 5,
-            },
-        )
-        .unwrap();
-        let log = Log {
-            calibration: vec![],
-            contacts: vec!["l_sole".into(), "r_sole".into()],
-            measured_joints: Some(
-                cad.joint_names()
-                    .iter()
-                    .filter(|n| ["hip", "knee", "ankle"].iter().any(|k| n.contains(k)))
-                    .map(|s| s.to_string())
-                    .collect(),
-            ),
-            samples: trial
-                .samples
-                .iter()
-                .enumerate()
-                .map(|(k, s)| LogSample {
-                    t: k as f64 * exc.dt,
-                    q: s.q.clone(),
-                    v: None,
-                    tau: Some(s.tau.clone()),
-                    wrenches: Some(
-                        s.wrenches
-                            .chunks(6)
-                            .map(|c| [c[0], c[1], c[2], c[3], c[4], c[5]])
-                            .collect(),
-                    ),
-                    imu: None,
-                })
-                .collect(),
+        let noise = Noise {
+            force: 2.0,
+            moment: 0.2,
+            torque: 0.2,
+            encoder: 2e-5,
+            imu: 1.7e-4,
+            seed: 5,
         };
+        let trial = log_trial(&truth.model, &exc, &noise).unwrap();
+        let legs: Vec<String> = cad
+            .joint_names()
+            .iter()
+            .filter(|n| ["hip", "knee", "ankle"].iter().any(|k| n.contains(k)))
+            .map(|s| s.to_string())
+            .collect();
+        let mut log = to_log(&truth, &trial, exc.dt, &noise, Some(legs)).unwrap();
+        let poses = calibration_poses(&truth.model, 40, 3, &PoseRanges::default()).unwrap();
+        log.calibration = calibration_log(&truth, &poses, &noise).unwrap();
         let dir = std::env::temp_dir().join(format!("tauforge-identify-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let (lp, out, rep) = (
@@ -250,16 +333,48 @@ mod tests {
         .unwrap();
         let back = load(&out, &LoadOptions::default()).unwrap();
         let (m, mt) = (back.total_mass(), truth.model.total_mass());
+        // δ read back from the written joint origins: R_CADᵀ R_new = Rot(axis, δ).
+        let mut worst = 0.0f64;
+        let mut moved = 0;
+        for (b, body) in cad.bodies.iter().enumerate() {
+            if let JointKind::Revolute { axis, .. } = body.kind {
+                let (r0, r1) = (&body.placement.rot, &back.bodies[b].placement.rot);
+                let rel = crate::engine::spatial::mul_mtm(r0, r1);
+                let w = crate::engine::configuration::log_so3(&rel);
+                let d = w[0] * axis[0] + w[1] * axis[1] + w[2] * axis[2];
+                let t = truth.joint_offsets[body.idx_q - 7];
+                if t != 0.0 {
+                    moved += 1;
+                }
+                worst = worst.max((d - t).abs().to_degrees());
+            }
+        }
         println!(
-            "identify CLI: written URDF mass {m:.3} kg, truth {mt:.3} kg, CAD {:.3} kg",
+            "identify CLI: written URDF mass {m:.3} kg, truth {mt:.3} kg, CAD {:.3} kg; {moved} offsets, worst written-offset error {worst:.4}°",
             cad.total_mass()
         );
+        assert_eq!(moved, 12);
+        assert!(worst < 0.2, "offsets in the URDF within 0.2°: {worst}");
         assert!((m - mt).abs() < 0.01 * mt, "{m} vs {mt}");
         let report = std::fs::read_to_string(&rep).unwrap();
         assert!(
-            report.contains("condition number of regressor") && report.contains("cross-validation"),
+            report.contains("condition number of regressor")
+                && report.contains("cross-validation")
+                && report.contains("## Kinematic calibration")
+                && report.contains("12 of 12 directions kept"),
             "{report}"
         );
+        // `tauforge generate` takes the written URDF as it is.
+        let gen = dir.join("crate");
+        crate::cli::run([
+            "tauforge",
+            "generate",
+            out.to_str().unwrap(),
+            "--out",
+            gen.to_str().unwrap(),
+        ])
+        .unwrap();
+        assert!(gen.join("Cargo.toml").exists());
         std::fs::remove_dir_all(&dir).ok();
     }
 }

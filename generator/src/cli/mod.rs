@@ -5,7 +5,7 @@
 //! - `tauforge simulate CONFIG --scenario NAME [--controller NAME] [--json]`
 //! - `tauforge benchmark CONFIG [--out DIR] [--quick]`
 //! - `tauforge eval URDF [--fixed-base] [--couple-mimic] [--lenient] --input SAMPLES.json [--frames A,B]`
-//! - `tauforge identify CAD.urdf --log LOG.json --out IDENTIFIED.urdf [--report report.md] [--max-cond 1e3] [--symmetric] [--half-window 3]`
+//! - `tauforge identify CAD.urdf --log LOG.json --out IDENTIFIED.urdf [--report report.md] [--max-cond 1e3] [--symmetric] [--half-window 3] [--no-calibrate] [--imu-frame imu]`
 
 pub mod benchmark;
 pub mod eval;
@@ -128,6 +128,12 @@ enum Command {
         /// Half window (samples) of the filtered differentiation.
         #[arg(long, default_value_t = 3)]
         half_window: usize,
+        /// Skip the kinematic calibration of the joint offsets.
+        #[arg(long)]
+        no_calibrate: bool,
+        /// Model frame of the IMU (for the calibration).
+        #[arg(long, default_value = "imu")]
+        imu_frame: String,
     },
     /// Every controller against every push: results.md and results.json.
     Benchmark {
@@ -195,8 +201,8 @@ where
             simulate::run(&config, &simulate::SimulateArgs { scenario, controller, pose, force, max, dt, delay, noise, json })
         }
         Command::Eval { robot, input, frames } => eval::run(&robot, &input, &frames),
-        Command::Identify { robot, log, out, report, max_cond, symmetric, half_window } => {
-            let opts = identify::IdentifyOptions { max_cond, symmetric, half_window };
+        Command::Identify { robot, log, out, report, max_cond, symmetric, half_window, no_calibrate, imu_frame } => {
+            let opts = identify::IdentifyOptions { max_cond, symmetric, half_window, calibrate: !no_calibrate, imu_frame };
             identify::run(&robot, &log, &out, report.as_deref(), &opts)
         }
         Command::Generate { input, out, fixed_base, couple_mimic, lenient, scalar, frames, name } => {

@@ -183,6 +183,131 @@ pub fn write_inertials(
     Ok(out)
 }
 
+/// URDF `rpy` of a rotation `R = Rz(y)·Ry(p)·Rx(r)` (the inverse of
+/// [`crate::model::pose::rpy_to_rot`]; at `|p| = π/2` the roll is 0).
+pub fn rot_to_rpy(r: &[[f64; 3]; 3]) -> [f64; 3] {
+    let p = (-r[2][0]).clamp(-1.0, 1.0).asin();
+    if (r[2][1].abs() + r[2][2].abs()) > 1e-12 {
+        [r[2][1].atan2(r[2][2]), p, r[1][0].atan2(r[0][0])]
+    } else {
+        [0.0, p, (-r[0][1]).atan2(r[1][1])]
+    }
+}
+
+/// The URDF text `text` (named `file`) with the joint-angle offsets
+/// `offsets` (pairs of a joint name and `δ`, `θ_true = θ_measured + δ`)
+/// folded into the joints, so that the written model's `q` is what the
+/// sensors read: a revolute joint's `<origin>` rotation becomes
+/// `R_o·Rot(axis, δ)` (then `X(θ_m) = X_CAD(θ_m + δ)`), a prismatic one's
+/// `xyz` moves by `δ·R_o·axis`; the position limits, physical stops at the
+/// CAD's true angles, become `[lo − δ, hi − δ]`. Everything else is kept
+/// byte for byte.
+pub fn write_joint_offsets(
+    text: &str,
+    file: &str,
+    model: &Model,
+    offsets: &[(String, f64)],
+) -> Result<String, IdentifyError> {
+    use crate::model::JointKind;
+    let doc =
+        roxmltree::Document::parse(text).map_err(|e| urdf_err(file, "robot", e.to_string()))?;
+    let mut edits: Vec<(std::ops::Range<usize>, String)> = Vec::new();
+    for (name, delta) in offsets {
+        if !delta.is_finite() {
+            return Err(urdf_err(
+                file,
+                &format!("joint {name}"),
+                "non-finite offset",
+            ));
+        }
+        if *delta == 0.0 {
+            continue;
+        }
+        let el = format!("joint {name}");
+        let body = model
+            .bodies
+            .iter()
+            .find(|b| &b.joint_name == name && b.kind != JointKind::FreeFlyer)
+            .ok_or_else(|| urdf_err(file, &el, "not a movable joint of the model"))?;
+        let joint = doc
+            .descendants()
+            .find(|x| x.has_tag_name("joint") && x.attribute("name") == Some(name.as_str()))
+            .ok_or_else(|| urdf_err(file, &el, "not found"))?;
+        let origin = joint.children().find(|c| c.has_tag_name("origin"));
+        let xyz = parse3(origin.and_then(|o| o.attribute("xyz")), file, &el)?;
+        let rpy = parse3(origin.and_then(|o| o.attribute("rpy")), file, &el)?;
+        let ro = crate::model::pose::rpy_to_rot(rpy);
+        let (new_xyz, new_rpy) = match body.kind {
+            JointKind::Revolute { axis, .. } => {
+                let (rd, _) = crate::engine::configuration::exp_se3(
+                    &[0.0; 3],
+                    &[delta * axis[0], delta * axis[1], delta * axis[2]],
+                );
+                (xyz, rot_to_rpy(&crate::model::pose::mat_mul(&ro, &rd)))
+            }
+            JointKind::Prismatic { axis } => {
+                let d = crate::model::pose::mat_vec(&ro, &axis);
+                (
+                    [
+                        xyz[0] + delta * d[0],
+                        xyz[1] + delta * d[1],
+                        xyz[2] + delta * d[2],
+                    ],
+                    rpy,
+                )
+            }
+            _ => {
+                return Err(urdf_err(
+                    file,
+                    &el,
+                    "offsets apply to revolute and prismatic joints only",
+                ))
+            }
+        };
+        let new_origin = format!(
+            "<origin xyz=\"{} {} {}\" rpy=\"{} {} {}\"/>",
+            new_xyz[0], new_xyz[1], new_xyz[2], new_rpy[0], new_rpy[1], new_rpy[2]
+        );
+        match origin {
+            Some(o) => edits.push((o.range(), new_origin)),
+            None => {
+                let r = joint.range();
+                if !text[r.clone()].ends_with("</joint>") {
+                    return Err(urdf_err(file, &el, "is self-closing"));
+                }
+                let at = r.end - "</joint>".len();
+                edits.push((at..at, format!("  {new_origin}\n  ")));
+            }
+        }
+        if let Some(limit) = joint.children().find(|c| c.has_tag_name("limit")) {
+            let mut s = String::from("<limit");
+            for a in limit.attributes() {
+                let v = match a.name() {
+                    "lower" | "upper" => {
+                        let x: f64 = a.value().parse().map_err(|e| {
+                            urdf_err(file, &format!("{el} <limit>"), format!("{}: {e}", a.name()))
+                        })?;
+                        format!("{}", x - delta)
+                    }
+                    _ => a.value().to_string(),
+                };
+                s.push_str(&format!(" {}=\"{}\"", a.name(), v));
+            }
+            s.push_str("/>");
+            if limit.has_children() {
+                return Err(urdf_err(file, &format!("{el} <limit>"), "has children"));
+            }
+            edits.push((limit.range(), s));
+        }
+    }
+    edits.sort_by_key(|e| std::cmp::Reverse(e.0.start));
+    let mut out = text.to_string();
+    for (r, s) in edits {
+        out.replace_range(r, &s);
+    }
+    Ok(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -229,6 +354,78 @@ mod tests {
         };
         assert_eq!(strip(&out), strip(&text));
         assert_eq!(back.nq, cad.nq);
+    }
+
+    #[test]
+    fn urdf_write_joint_offsets_fold_into_origins() {
+        use crate::engine::data::Data;
+        use crate::engine::kinematics::{forward_kinematics, frame_placement};
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../examples/robots/humanoid38.urdf"
+        );
+        let text = std::fs::read_to_string(path).unwrap();
+        let cad = parse(&text, path, &LoadOptions::default()).unwrap();
+        let truth = true_robot(&cad, 1, 0.02);
+        let offsets: Vec<(String, f64)> = cad
+            .bodies
+            .iter()
+            .filter(|b| b.kind != crate::model::JointKind::FreeFlyer && b.mimic.is_none())
+            .map(|b| (b.joint_name.clone(), truth.joint_offsets[b.idx_q - 7]))
+            .collect();
+        assert_eq!(offsets.iter().filter(|o| o.1 != 0.0).count(), 12);
+        let out = write_joint_offsets(&text, path, &cad, &offsets).unwrap();
+        let back = parse(&out, "calibrated.urdf", &LoadOptions::default()).unwrap();
+        assert_eq!((back.nq, back.nv), (cad.nq, cad.nv));
+        // The written model at the measured angles is the CAD model at the
+        // true ones, frame by frame.
+        let (mut dc, mut db) = (Data::<f64>::new(&cad), Data::<f64>::new(&back));
+        let mut worst = 0.0f64;
+        let mut g = crate::identify::synthetic::SplitMix::new(4);
+        for _ in 0..5 {
+            let mut q_true = cad.neutral();
+            for x in q_true.iter_mut().skip(7) {
+                *x = g.uniform(-0.5, 0.5);
+            }
+            let mut q_meas = q_true.clone();
+            for (j, x) in q_meas.iter_mut().skip(7).enumerate() {
+                *x -= truth.joint_offsets[j];
+            }
+            forward_kinematics(&cad, &mut dc, &q_true);
+            forward_kinematics(&back, &mut db, &q_meas);
+            for (f, frame) in cad.frames.iter().enumerate() {
+                let fb = back.frame_id(&frame.name).unwrap();
+                let (a, b) = (
+                    frame_placement(&cad, &dc, f),
+                    frame_placement(&back, &db, fb),
+                );
+                for i in 0..3 {
+                    worst = worst.max((a.trans[i] - b.trans[i]).abs());
+                    for j in 0..3 {
+                        worst = worst.max((a.rot[i][j] - b.rot[i][j]).abs());
+                    }
+                }
+            }
+        }
+        println!("urdf_write joint offsets: worst frame difference {worst:.1e}");
+        assert!(worst < 1e-12, "{worst}");
+        // Limits follow: the stops stay at the same true angles.
+        for (b, body) in cad.bodies.iter().enumerate() {
+            if body.kind == crate::model::JointKind::FreeFlyer {
+                continue;
+            }
+            let d = truth.joint_offsets[body.idx_q - 7];
+            if let (Some(lo), Some(lo2)) = (body.limits.lower, back.bodies[b].limits.lower) {
+                assert!((lo - d - lo2).abs() < 1e-12, "{}", body.joint_name);
+            }
+        }
+        // Unchanged joints: text identical; a bad name is named.
+        let none = write_joint_offsets(&text, path, &cad, &[("l_knee_pitch".into(), 0.0)]).unwrap();
+        assert_eq!(none, text);
+        let e = write_joint_offsets(&text, path, &cad, &[("nope".into(), 0.1)])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("joint nope") && e.contains(path), "{e}");
     }
 
     #[test]
