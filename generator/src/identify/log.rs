@@ -296,6 +296,7 @@ mod tests {
         let exc = Excitation {
             duration: 3.0,
             dt: 0.005,
+            substeps: 1,
             ..Excitation::trial(4)
         };
         let traj = held_feet_trajectory(&model, &exc).unwrap();

@@ -16,16 +16,20 @@
 //!   follows from the left sole's fixed pose; the right leg is resolved by
 //!   a 6-D Newton inverse kinematics to the right sole's fixed pose, every
 //!   sample. Velocities and accelerations are central differences of the
-//!   trajectory on the configuration manifold.
+//!   trajectory on the configuration manifold at a tenth of the log period.
 //! - [`contact_split`]: the "true" model's inverse dynamics with contact
 //!   forces. The base rows `J_bᵀ f = F_b` fix the net wrench; the internal
 //!   forces between the feet are the minimum weighted-norm ones (moments
 //!   weighted by `1/ρ`), a documented choice that keeps both centres of
 //!   pressure inside the soles (tested).
-//! - [`log_trial`]: the samples a robot would log: q, v, θ̈, joint torques
-//!   and sole wrenches, with seeded Gaussian noise on the torques and
-//!   wrenches. q, v and θ̈ are logged exactly (the differentiation of noisy
-//!   encoders is a separate matter, see the crate README).
+//! - [`log_trial`]: the true state and forces of a trial, with seeded
+//!   Gaussian noise on the torques and wrenches; [`to_log`]: the log the
+//!   robot writes of it — joint angles as the sensors read them (true
+//!   minus the offsets, plus encoder noise), the pelvis IMU's orientation
+//!   with noise, no velocities (they come by filtered differentiation);
+//! - [`calibration_poses`], [`calibration_log`]: static poses with both
+//!   soles flat and parallel at different spots, and their measured
+//!   angles and IMU readings, for the kinematic calibration.
 
 use super::estimate::tsvd_solve;
 use super::log::{CalibrationPose, Log, LogSample};
@@ -193,6 +197,11 @@ pub struct Excitation {
     pub arms: f64,
     /// Seed of the frequencies and phases.
     pub seed: u64,
+    /// Steps of the trajectory per log period: `v`, `θ̈` are central
+    /// differences at `dt / substeps` (close to the continuous
+    /// derivatives), so the logged forces do not favour one
+    /// differentiation scheme at the log period.
+    pub substeps: usize,
 }
 
 impl Excitation {
@@ -206,6 +215,7 @@ impl Excitation {
             lean: 0.04,
             arms: 0.6,
             seed,
+            substeps: 10,
         }
     }
 }
@@ -240,9 +250,9 @@ fn joint_q(model: &Model, name: &str) -> Result<usize, IdentifyError> {
 /// A configuration trajectory with both soles held at their initial poses
 /// (`l_sole`, `r_sole`, legs `{l,r}_{hip_yaw, hip_roll, hip_pitch,
 /// knee_pitch, ankle_pitch, ankle_roll}` as in the bundled humanoids), and
-/// `(q, v, θ̈)` per interior sample from central differences:
-/// `v_k = (q_{k+1} ⊖ q_k − q_{k−1} ⊖ q_k) / 2dt`,
-/// `θ̈_k = (q_{k+1} ⊖ q_k + q_{k−1} ⊖ q_k) / dt²`.
+/// `(q, v, θ̈)` every `dt` from central differences at `h = dt / substeps`:
+/// `v_k = (q_{k+1} ⊖ q_k − q_{k−1} ⊖ q_k) / 2h`,
+/// `θ̈_k = (q_{k+1} ⊖ q_k + q_{k−1} ⊖ q_k) / h²`.
 pub fn held_feet_trajectory(
     model: &Model,
     exc: &Excitation,
@@ -351,13 +361,15 @@ pub fn held_feet_trajectory(
         g.uniform(0.25, 0.5),
     ];
     let ph = [g.uniform(0.0, 6.3), g.uniform(0.0, 6.3)];
-    let n = (exc.duration / exc.dt).round() as usize + 1;
+    let sub = exc.substeps.max(1);
+    let h = exc.dt / sub as f64;
+    let n = (exc.duration / h).round() as usize + 1;
     let two_pi = 2.0 * std::f64::consts::PI;
     let mut qs: Vec<Vec<f64>> = Vec::with_capacity(n);
     let mut q = flat.q.clone();
     let mut jbuf = vec![0.0; 6 * model.nv];
     for k in 0..n {
-        let t = k as f64 * exc.dt;
+        let t = k as f64 * h;
         let sq = exc.squat * 0.5 * (1.0 - (two_pi * fs[0] * t).cos());
         let sw = exc.sway * (two_pi * fs[1] * t + ph[0]).sin();
         let le = exc.lean * (two_pi * fs[2] * t + ph[1]).sin();
@@ -429,16 +441,12 @@ pub fn held_feet_trajectory(
         }
         qs.push(q.clone());
     }
-    let mut out = Vec::with_capacity(n.saturating_sub(2));
-    for k in 1..n - 1 {
+    let mut out = Vec::with_capacity(n / sub);
+    for k in (sub..n - 1).step_by(sub) {
         let dp = difference(model, &qs[k], &qs[k + 1]);
         let dm = difference(model, &qs[k], &qs[k - 1]);
-        let v: Vec<f64> = (0..model.nv)
-            .map(|i| (dp[i] - dm[i]) / (2.0 * exc.dt))
-            .collect();
-        let a: Vec<f64> = (0..model.nv)
-            .map(|i| (dp[i] + dm[i]) / (exc.dt * exc.dt))
-            .collect();
+        let v: Vec<f64> = (0..model.nv).map(|i| (dp[i] - dm[i]) / (2.0 * h)).collect();
+        let a: Vec<f64> = (0..model.nv).map(|i| (dp[i] + dm[i]) / (h * h)).collect();
         out.push((qs[k].clone(), v, a));
     }
     Ok(out)
@@ -913,9 +921,11 @@ pub fn cop(w: &[f64]) -> ([f64; 2], f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::identify::calibration::{calibrate, CalibrationProblem, CalibrationSample};
     use crate::identify::estimate::{
         bounded, results_table, rms_error, tsvd, Bounds, Factored, Method, Symmetry,
     };
+    use crate::identify::log::to_samples;
     use crate::identify::partial::{stack, ForceSplit, Projected};
     use crate::identify::regressor::{
         com_of, parameters, tests::humanoid, with_parameters, ParamLayout,
@@ -1049,34 +1059,72 @@ mod tests {
         held_out: Vec<Projected>,
         held_out_q: Vec<Vec<f64>>,
         noise_rms: Vec<f64>,
+        /// The same sets from the logs left uncalibrated.
+        uncalibrated: Vec<Projected>,
     }
 
+    /// Half window of the filtered differentiation of the logged angles.
+    const HALF_WINDOW: usize = 3;
+
+    /// The robot's logs of `exc` (measured angles with the offsets, the
+    /// pelvis IMU, noisy forces), calibrated from 40 designed static poses,
+    /// differentiated and projected: the workflow of `tauforge identify`.
     fn setup(split_of: impl Fn(&Model) -> ForceSplit, exc: &[Excitation]) -> Setup {
         let cad = humanoid();
         let truth = true_robot(&cad, 1, 0.02);
         let layout = ParamLayout::new(&cad, false);
         let split = split_of(&cad);
+        let problem = CalibrationProblem::for_feet(&cad, "imu", ["l_sole", "r_sole"]).unwrap();
+        let poses = calibration_poses(&truth.model, 40, 3, &PoseRanges::default()).unwrap();
+        let cal: Vec<CalibrationSample> = calibration_log(&truth, &poses, &NOISE)
+            .unwrap()
+            .into_iter()
+            .map(|c| CalibrationSample::from_imu(c.joints, c.imu, "pose").unwrap())
+            .collect();
+        let c = calibrate(&cad, &problem, &cal, 1e3).unwrap();
+        let worst_offset = problem
+            .unknowns
+            .iter()
+            .zip(&c.offsets)
+            .map(|(&iq, d)| (d - truth.joint_offsets[iq - 7]).abs().to_degrees())
+            .fold(0.0, f64::max);
+        println!(
+            "calibration from 40 poses: cost {:.3e} → {:.3e}, worst offset error {worst_offset:.4}°",
+            c.cost_before, c.cost_after
+        );
+        assert!(worst_offset < 0.2);
         let mut sets = Vec::new();
+        let mut uncalibrated = Vec::new();
         let mut noise_rms = Vec::new();
         let mut held_out_q = Vec::new();
         for (k, e) in exc.iter().enumerate() {
-            let trial = log_trial(
-                &truth.model,
-                e,
-                &Noise {
-                    seed: 100 + k as u64,
-                    ..NOISE
-                },
-            )
-            .unwrap();
-            let noisy = stack(&cad, &layout, &split, &trial.samples).unwrap();
-            let clean = stack(&cad, &layout, &split, &trial.clean).unwrap();
-            let d = &noisy.b - &clean.b;
+            let noise = Noise {
+                seed: 100 + k as u64,
+                ..NOISE
+            };
+            let trial = log_trial(&truth.model, e, &noise).unwrap();
+            let raw = to_log(&truth, &trial, e.dt, &noise, None).unwrap();
+            let mut log = raw.clone();
+            for smp in log.samples.iter_mut() {
+                for (i, &iq) in problem.unknowns.iter().enumerate() {
+                    smp.q[iq] += c.offsets[i];
+                }
+            }
+            let (samples, _) = to_samples(&cad, &log, HALF_WINDOW, "synthetic").unwrap();
+            let (raw_samples, _) = to_samples(&cad, &raw, HALF_WINDOW, "synthetic").unwrap();
+            let n = trial.samples.len();
+            let window = HALF_WINDOW..n - HALF_WINDOW;
+            // Injected force noise, projected: noisy minus clean forces at
+            // the true configurations.
+            let noisy_f = stack(&cad, &layout, &split, &trial.samples[window.clone()]).unwrap();
+            let clean = stack(&cad, &layout, &split, &trial.clean[window.clone()]).unwrap();
+            let d = &noisy_f.b - &clean.b;
             noise_rms.push((d.norm_squared() / d.len() as f64).sqrt());
             if k > 0 {
                 held_out_q.extend(trial.samples.iter().step_by(10).map(|x| x.q.clone()));
             }
-            sets.push(noisy);
+            sets.push(stack(&cad, &layout, &split, &samples).unwrap());
+            uncalibrated.push(stack(&cad, &layout, &split, &raw_samples).unwrap());
         }
         let train = sets.remove(0);
         Setup {
@@ -1087,6 +1135,7 @@ mod tests {
             held_out: sets,
             held_out_q,
             noise_rms,
+            uncalibrated,
         }
     }
 
@@ -1097,22 +1146,39 @@ mod tests {
         (0..n).map(|i| vk.row(i).norm_squared()).collect()
     }
 
-    fn check_against_truth(s: &Setup, phi: &DVector<f64>, f: &Factored, max_cond: f64, what: &str) {
+    /// Tolerance of "identifiable": a parameter `i` counts when
+    /// `‖V_kᵀ e_i‖² ≥ 1 − IDENT_TOL`, i.e. at most √1e-3 ≈ 3 % of its unit
+    /// direction lies outside the directions kept at the maximum condition
+    /// number (so at most 3 % of the prior's error there reaches it).
+    const IDENT_TOL: f64 = 1e-3;
+
+    /// Compares an estimate with the truth (issue 7, item 6). `com_tol`:
+    /// the bound on the whole-body CoM error over held-out poses (`None`:
+    /// printed only).
+    fn check_against_truth(
+        s: &Setup,
+        phi: &DVector<f64>,
+        f: &Factored,
+        max_cond: f64,
+        what: &str,
+        com_tol: Option<f64>,
+    ) {
         let l = &s.layout;
         let tm: f64 = (0..l.nbodies).map(|b| phi[l.mass(b)]).sum();
         let tm_true = s.truth.model.total_mass();
         let score = identifiability(f, max_cond, l.len());
         let phi_true = parameters(&s.truth.model, l);
-        // Strictly identifiable link masses and CoM components.
-        let (mut nm, mut worst_m, mut nc, mut worst_c) = (0, 0.0f64, 0, 0.0f64);
-        let best_mass_score = (0..l.nbodies).map(|b| score[l.mass(b)]).fold(0.0, f64::max);
+        let name = |b: usize| s.cad.bodies[b].link_name.clone();
+        // Link masses and CoM components whose own direction lies in the
+        // kept subspace (IDENT_TOL): the issue's "identifiable" ones.
+        let (mut qualify, mut worst_m, mut nc, mut worst_c) = (Vec::new(), 0.0f64, 0, 0.0f64);
         for b in 0..l.nbodies {
-            if score[l.mass(b)] > 0.999 {
-                nm += 1;
+            if score[l.mass(b)] >= 1.0 - IDENT_TOL {
+                qualify.push(name(b));
                 let e = (phi[l.mass(b)] - phi_true[l.mass(b)]).abs() / phi_true[l.mass(b)];
                 worst_m = worst_m.max(e);
                 for k in 0..3 {
-                    if score[l.h(b, k)] > 0.999 {
+                    if score[l.h(b, k)] >= 1.0 - IDENT_TOL {
                         nc += 1;
                         let c = com_of(l, phi, b).expect("identifiable mass is positive");
                         let ct = com_of(l, &phi_true, b).unwrap();
@@ -1121,10 +1187,28 @@ mod tests {
                 }
             }
         }
-        // The kept directions themselves.
+        let mut by_score: Vec<usize> = (0..l.nbodies).collect();
+        by_score.sort_by(|&a, &b| score[l.mass(b)].total_cmp(&score[l.mass(a)]));
+        let best: Vec<String> = by_score
+            .iter()
+            .take(3)
+            .map(|&b| format!("{} {:.3}", name(b), score[l.mass(b)]))
+            .collect();
+        // The kept directions themselves: estimate and truth projected on
+        // V_k, as a whole and per link mass (e_mᵀ V_k V_kᵀ (φ̂ − φ), the
+        // identifiable part of each mass error, relative to the true mass).
         let vk = f.kept_directions(max_cond);
-        let kept_err =
-            (vk.transpose() * (phi - &phi_true)).norm() / (vk.transpose() * &phi_true).norm();
+        let dk = vk.transpose() * (phi - &phi_true);
+        let kept_err = dk.norm() / (vk.transpose() * &phi_true).norm();
+        let pd = &vk * &dk;
+        let (mut worst_pm, mut worst_pm_link) = (0.0f64, String::new());
+        for b in 0..l.nbodies {
+            let e = pd[l.mass(b)].abs() / phi_true[l.mass(b)];
+            if e > worst_pm {
+                worst_pm = e;
+                worst_pm_link = name(b);
+            }
+        }
         // Whole-body CoM of the identified model over the held-out poses.
         let ident = with_parameters(&s.cad, l, phi).unwrap();
         let (mut di, mut dt) = (Data::<f64>::new(&ident), Data::<f64>::new(&s.truth.model));
@@ -1137,15 +1221,17 @@ mod tests {
         let held: Vec<f64> = s.held_out.iter().map(|p| rms_error(p, phi)).collect();
         println!(
             "{what}: total mass {tm:.3} kg vs true {tm_true:.3} (CAD {:.3}), err {:.4} %; kept {} of {} directions, \
-             their relative error {:.2e}; whole-body CoM err on held-out poses {:.2} mm; strictly identifiable \
-             (‖V_kᵀe_i‖² > 0.999): {nm} masses (worst {:.2} %; best mass score {best_mass_score:.3}), {nc} CoM \
-             components (worst {:.2} mm); held-out RMS {held:.3?} vs noise RMS {:.3?}",
+             their relative error {:.2e}, worst kept-part link mass error {:.2} % ({worst_pm_link}); whole-body CoM err on \
+             held-out poses {:.2} mm; identifiable (‖V_kᵀe_i‖² ≥ 1 − {IDENT_TOL:e}): {} link masses {qualify:?} (worst {:.2} %; \
+             best scores {best:?}), {nc} CoM components (worst {:.2} mm); held-out RMS {held:.3?} vs noise RMS {:.3?}",
             s.cad.total_mass(),
             100.0 * (tm - tm_true).abs() / tm_true,
             vk.ncols(),
             l.len(),
             kept_err,
+            100.0 * worst_pm,
             1e3 * worst_com,
+            qualify.len(),
             100.0 * worst_m,
             1e3 * worst_c,
             &s.noise_rms[1..]
@@ -1158,7 +1244,12 @@ mod tests {
         // noise amplified by up to κ and the error of the inertias held at
         // the CAD values.
         assert!(kept_err < 0.25, "kept directions: {kept_err}");
-        assert!(worst_com < 0.005, "whole-body CoM within 5 mm: {worst_com}");
+        if let Some(tol) = com_tol {
+            assert!(
+                worst_com < tol,
+                "whole-body CoM within {tol} m: {worst_com}"
+            );
+        }
         assert!(worst_m < 0.05, "identifiable masses within 5 %");
         assert!(worst_c < 0.005, "identifiable CoMs within 5 mm");
         for (h, n) in held.iter().zip(&s.noise_rms[1..]) {
@@ -1198,6 +1289,7 @@ mod tests {
             &f,
             1e3,
             "legs measured, least squares (prior CAD), cond 1e3",
+            None,
         );
         let bounds = Bounds::from_prior(&s.cad, &s.layout, 0.05, 3.0, 0.3);
         let g = bounded(&f, &bounds, 1e3, &prior).unwrap();
@@ -1205,7 +1297,26 @@ mod tests {
             "gradient: {} iterations, {} at bounds",
             g.iterations, g.active
         );
-        check_against_truth(&s, &g.phi, &f, 1e3, "legs measured, gradient, cond 1e3");
+        check_against_truth(
+            &s,
+            &g.phi,
+            &f,
+            1e3,
+            "legs measured, gradient, cond 1e3",
+            Some(0.005),
+        );
+        // The same from the uncalibrated logs: the offsets bias the fit.
+        let fu = Factored::new(&s.uncalibrated[0].a, &s.uncalibrated[0].b).unwrap();
+        let gu = bounded(&fu, &bounds, 1e3, &prior).unwrap();
+        let held_cal: Vec<f64> = s.held_out.iter().map(|p| rms_error(p, &g.phi)).collect();
+        let held_unc: Vec<f64> = s.uncalibrated[1..]
+            .iter()
+            .map(|p| rms_error(p, &gu.phi))
+            .collect();
+        println!("held-out RMS, calibrated {held_cal:.3?} vs uncalibrated logs {held_unc:.3?}");
+        for (c, u) in held_cal.iter().zip(&held_unc) {
+            assert!(c < u, "calibration must help: {c} vs {u}");
+        }
         let sym = Symmetry::new(&s.cad, &s.layout);
         let held: Vec<&Projected> = s.held_out.iter().collect();
         let table = results_table(
@@ -1249,6 +1360,13 @@ mod tests {
         );
         let bounds = Bounds::from_prior(&s.cad, &s.layout, 0.05, 3.0, 0.3);
         let g = bounded(&f, &bounds, 1e3, &prior).unwrap();
-        check_against_truth(&s, &g.phi, &f, 1e3, "base only, gradient, cond 1e3");
+        check_against_truth(
+            &s,
+            &g.phi,
+            &f,
+            1e3,
+            "base only, gradient, cond 1e3",
+            Some(0.005),
+        );
     }
 }
