@@ -515,6 +515,25 @@ mod tests {
             e.contains("cal.json") && e.contains("calibration pose 0"),
             "{e}"
         );
+        // Without calibration entries, the samples with an IMU are used.
+        let mut q_full = cad.neutral();
+        q_full[7] = 0.25;
+        let sample = |imu| crate::identify::log::LogSample {
+            t: 0.0,
+            q: q_full.clone(),
+            v: None,
+            tau: None,
+            wrenches: None,
+            imu,
+        };
+        let log = crate::identify::log::Log {
+            calibration: vec![],
+            samples: vec![sample(Some([0.0, 0.0, 0.0, 1.0])), sample(None)],
+            ..log
+        };
+        let from = samples_from_log(&cad, &log, "cal.json").unwrap();
+        assert_eq!(from.len(), 1);
+        assert_eq!(from[0].joints, q_full[7..].to_vec());
         let p = CalibrationProblem::for_feet(&cad, "imu", ["l_sole", "r_sole"]).unwrap();
         let e = calibrate(&cad, &p, &[], 1e3).unwrap_err().to_string();
         assert!(e.contains("no calibration samples"), "{e}");
