@@ -357,6 +357,12 @@ mod tests {
         assert!(worst < 0.2, "offsets in the URDF within 0.2°: {worst}");
         assert!((m - mt).abs() < 0.01 * mt, "{m} vs {mt}");
         let report = std::fs::read_to_string(&rep).unwrap();
+        let cal = report
+            .split("## Kinematic calibration")
+            .nth(1)
+            .and_then(|r| r.split("## Results table").next())
+            .unwrap_or("");
+        println!("report, calibration section:{cal}");
         assert!(
             report.contains("condition number of regressor")
                 && report.contains("cross-validation")

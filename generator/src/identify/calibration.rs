@@ -229,7 +229,9 @@ impl CalibrationProblem {
     }
 }
 
-/// Gauss–Newton on the offsets (module doc), truncated at `max_cond`.
+/// Gauss–Newton on the offsets (module doc), truncated at `max_cond`; it
+/// stops when the largest step is below 1e-10 rad (the central-difference
+/// Jacobian leaves steps of ~1e-11 at the minimum) or after 30 iterations.
 pub fn calibrate(
     model: &Model,
     problem: &CalibrationProblem,
@@ -287,7 +289,7 @@ pub fn calibrate(
             delta[i] += step[i];
         }
         r = problem.residuals(model, samples, &delta)?;
-        if step.amax() < 1e-12 {
+        if step.amax() < 1e-10 {
             break;
         }
     }
