@@ -279,6 +279,60 @@ pub fn to_samples(
     Ok((samples, split))
 }
 
+/// Replaces the base pose of every sample by the one the leg kinematics
+/// give when the contact frame `frame` is held flat at the world origin
+/// (`T_base = T_frame · (base_T_frame(θ))⁻¹`, `T_frame` the identity):
+/// with both feet held the base pose is a function of the (calibrated)
+/// joint angles, up to a constant translation and yaw, to which the
+/// dynamics are blind (gravity along z, wrenches in the sole frames). Use
+/// it when the logged base pose is missing or noisy; call it after the
+/// offsets have been added to the angles. `source` names the log.
+///
+/// Caveat (measured on the synthetic humanoid38 data): the encoder noise
+/// then enters the base pose coherently and, differentiated, the whole
+/// regressor; with 2e-5 rad it raises the whole-body CoM error of the
+/// identification from 2–4 mm to 72–94 mm at half window 3 (7.5–11 mm at
+/// half window 8). It is not used by `tauforge identify`.
+pub fn base_from_held_frame(
+    model: &Model,
+    log: &mut Log,
+    frame: &str,
+    source: &str,
+) -> Result<(), IdentifyError> {
+    use crate::engine::data::Data;
+    use crate::engine::kinematics::{forward_kinematics, frame_placement};
+    use crate::engine::spatial::Se3;
+    let f = model
+        .frame_id(frame)
+        .ok_or_else(|| log_err(source, format!("unknown held frame {frame}")))?;
+    if model.bodies.first().map(|b| b.kind) != Some(JointKind::FreeFlyer) {
+        return Err(IdentifyError::NotFloatingBase(model.name.clone()));
+    }
+    let mut data = Data::<f64>::new(model);
+    for (k, s) in log.samples.iter_mut().enumerate() {
+        if s.q.len() != model.nq {
+            return Err(log_err(
+                source,
+                format!(
+                    "sample {k}: q has {} entries, expected {}",
+                    s.q.len(),
+                    model.nq
+                ),
+            ));
+        }
+        let mut qb = s.q.clone();
+        qb[0..7].copy_from_slice(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
+        forward_kinematics(model, &mut data, &qb);
+        let b_t_f = frame_placement(model, &data, f);
+        let t = Se3::identity().compose(&b_t_f.inv_compose(&Se3::identity()));
+        s.q[0..3].copy_from_slice(&t.trans);
+        s.q[3..7].copy_from_slice(&crate::engine::configuration::rot_to_quat(&t.rot));
+        // A logged base velocity belongs to the replaced pose: drop it.
+        s.v = None;
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -367,6 +421,62 @@ mod tests {
         assert_eq!(split.measured_joints.iter().filter(|&&m| m).count(), 1);
         assert!(split.measured_contacts.iter().all(|&m| m));
         assert_eq!(samples[0].wrenches.len(), 12);
+    }
+
+    #[test]
+    fn log_base_from_held_sole_matches_truth_up_to_a_constant() {
+        let model = humanoid();
+        let exc = Excitation {
+            duration: 1.0,
+            ..Excitation::trial(4)
+        };
+        let traj = held_feet_trajectory(&model, &exc).unwrap();
+        let mut log = Log {
+            contacts: vec![],
+            measured_joints: None,
+            calibration: vec![],
+            samples: traj
+                .iter()
+                .enumerate()
+                .map(|(k, (q, _, _))| {
+                    let mut q = q.clone();
+                    // A wrong logged base: it must not matter.
+                    q[0..7].copy_from_slice(&[1.0, 2.0, 3.0, 0.0, 0.0, 0.0, 1.0]);
+                    LogSample {
+                        t: k as f64 * exc.dt,
+                        q,
+                        v: None,
+                        tau: None,
+                        wrenches: None,
+                        imu: None,
+                    }
+                })
+                .collect(),
+        };
+        base_from_held_frame(&model, &mut log, "l_sole", "mem.json").unwrap();
+        // Relative motion of the base, truth vs rebuilt: equal.
+        let d0 = difference(&model, &traj[0].0, &traj[traj.len() - 1].0);
+        let d1 = difference(&model, &log.samples[0].q, &log.samples[traj.len() - 1].q);
+        let e = (0..model.nv)
+            .map(|i| (d0[i] - d1[i]).abs())
+            .fold(0.0, f64::max);
+        // And the base velocities the differentiation gives.
+        let (der, _) = to_samples(&model, &log, 1, "mem.json").unwrap();
+        let ev = der
+            .iter()
+            .enumerate()
+            .flat_map(|(k, s)| {
+                let t = &traj[k + 1].1;
+                (0..6).map(move |i| (s.v[i] - t[i]).abs())
+            })
+            .fold(0.0, f64::max);
+        println!("log base from l_sole: relative base motion error {e:.1e}, base velocity error {ev:.1e} m/s");
+        assert!(e < 1e-9, "{e}");
+        assert!(ev < 1e-2, "{ev}");
+        let e = base_from_held_frame(&model, &mut log, "nope", "mem.json")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("mem.json") && e.contains("nope"), "{e}");
     }
 
     #[test]
