@@ -5,10 +5,18 @@
 //! [`integrator`] (full floating-base dynamics, semi-implicit Euler on the
 //! manifold, controller at 1 kHz with a zero-order hold), [`controllers`]
 //! (the policies under test), [`scenario`] (pushes, outcome detector,
-//! bisection, capture-point bound), [`benchmark`] (the results table).
+//! bisection, capture-point bound), [`benchmark`] (the results table),
+//! [`reference`] (consistent reference poses by whole-body IK),
+//! [`feedforward`] (inverse dynamics of a reference with contacts),
+//! [`tracking`] (the gain table tracking a time-varying reference),
+//! [`squat`] (Mason 2014 Fig. 6).
 
 pub mod benchmark;
 pub mod contact;
 pub mod controllers;
+pub mod feedforward;
 pub mod integrator;
+pub mod reference;
 pub mod scenario;
+pub mod squat;
+pub mod tracking;

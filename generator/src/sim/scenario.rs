@@ -246,6 +246,79 @@ pub fn capture_bound(model: &Model, q0: &[f64], feet: &[Foot], direction: [f64; 
     CaptureBound { impulse: mass * omega * d, mass, omega, d }
 }
 
+/// The fall rules of the module doc, checked step by step against the
+/// sole placements and polygons of a [`Bench`] (or any start). A foot whose
+/// `swing` flag is set is skipped (a lifted swing foot is not a fall).
+#[derive(Clone, Debug)]
+pub struct FallDetector {
+    /// Sole origins at the start.
+    pub soles0: Vec<[f64; 3]>,
+    /// Sole polygons in their frames.
+    pub polygons: Vec<Vec<[f64; 2]>>,
+    /// Robot weight (N).
+    pub weight: f64,
+    /// Feet not checked (in the air by design).
+    pub swing: Vec<bool>,
+    edge_since: Vec<Option<f64>>,
+}
+
+impl FallDetector {
+    /// Watching the feet of `b`.
+    pub fn new(b: &Bench<'_>) -> Self {
+        Self::from_parts(b.soles0.clone(), b.polygons.clone(), b.weight)
+    }
+
+    /// From sole origins, polygons and the weight.
+    pub fn from_parts(soles0: Vec<[f64; 3]>, polygons: Vec<Vec<[f64; 2]>>, weight: f64) -> Self {
+        let n = soles0.len();
+        FallDetector { soles0, polygons, weight, swing: vec![false; n], edge_since: vec![None; n] }
+    }
+
+    /// The reason of a fall at this step, if any.
+    pub fn check(&mut self, sim: &Sim<'_>) -> Option<String> {
+        let t = sim.t;
+        // Base tilt: the base z axis against the world's.
+        let (x, y) = (sim.q[3], sim.q[4]);
+        let r22 = 1.0 - 2.0 * (x * x + y * y);
+        if r22 < MAX_TILT.cos() {
+            return Some(format!("base tilt {:.1}°", r22.clamp(-1.0, 1.0).acos().to_degrees()));
+        }
+        for (fi, sole) in sim.info.soles.iter().enumerate() {
+            if self.swing.get(fi).copied().unwrap_or(false) {
+                self.edge_since[fi] = None;
+                continue;
+            }
+            let d = [sole.trans[0] - self.soles0[fi][0], sole.trans[1] - self.soles0[fi][1], sole.trans[2] - self.soles0[fi][2]];
+            let slide = (d[0] * d[0] + d[1] * d[1]).sqrt();
+            if d[2] > FOOT_MOTION || slide > FOOT_MOTION {
+                return Some(format!("{} lifted {:.1} mm / slid {:.1} mm", sim.feet[fi].name, d[2] * 1e3, slide * 1e3));
+            }
+            let fs = &sim.info.forces[fi];
+            let total: f64 = fs.iter().map(|f| f[2]).sum();
+            let on_edge = if total > 0.02 * self.weight {
+                let corners = &sim.feet[fi].corners;
+                let mut cop = [0.0, 0.0];
+                for (f, c) in fs.iter().zip(corners) {
+                    cop[0] += f[2] * c[0] / total;
+                    cop[1] += f[2] * c[1] / total;
+                }
+                polygon_margin(&self.polygons[fi], cop) <= COP_EDGE
+            } else {
+                false
+            };
+            match (on_edge, self.edge_since[fi]) {
+                (true, None) => self.edge_since[fi] = Some(t),
+                (true, Some(t1)) if t - t1 > EDGE_TIME => {
+                    return Some(format!("CoP on the edge of {} for > {} ms", sim.feet[fi].name, EDGE_TIME * 1e3));
+                }
+                (false, _) => self.edge_since[fi] = None,
+                _ => {}
+            }
+        }
+        None
+    }
+}
+
 /// A settled robot ready to be pushed: the simulator after [`SETTLE`] and
 /// the nominal references.
 #[derive(Clone, Debug)]
@@ -300,7 +373,7 @@ impl<'m> Bench<'m> {
             duration: s.duration,
         });
         let mut policy = self.policy.clone();
-        let mut edge_since: Vec<Option<f64>> = vec![None; sim.feet.len()];
+        let mut det = FallDetector::new(self);
         let mut fall: Option<(f64, String)> = None;
         let mut peak = 0.0f64;
         let mut trace = Vec::new();
@@ -310,45 +383,13 @@ impl<'m> Bench<'m> {
         let mut k = 0u64;
         let every = (sim.opts.control_dt / sim.opts.dt).round().max(1.0) as u64;
         let mut check = |sim: &Sim<'m>| -> bool {
-            let t = sim.t;
-            // Base tilt: the base z axis against the world's.
-            let (x, y) = (sim.q[3], sim.q[4]);
-            let r22 = 1.0 - 2.0 * (x * x + y * y);
-            if r22 < MAX_TILT.cos() {
-                fall = Some((t - start, format!("base tilt {:.1}°", r22.clamp(-1.0, 1.0).acos().to_degrees())));
-                return false;
-            }
-            for (fi, sole) in sim.info.soles.iter().enumerate() {
-                let d = [sole.trans[0] - self.soles0[fi][0], sole.trans[1] - self.soles0[fi][1], sole.trans[2] - self.soles0[fi][2]];
-                let slide = (d[0] * d[0] + d[1] * d[1]).sqrt();
-                if d[2] > FOOT_MOTION || slide > FOOT_MOTION {
-                    fall = Some((t - start, format!("{} lifted {:.1} mm / slid {:.1} mm", sim.feet[fi].name, d[2] * 1e3, slide * 1e3)));
-                    return false;
-                }
-                let fs = &sim.info.forces[fi];
-                let total: f64 = fs.iter().map(|f| f[2]).sum();
-                let on_edge = if total > 0.02 * self.weight {
-                    let corners = &sim.feet[fi].corners;
-                    let mut cop = [0.0, 0.0];
-                    for (f, c) in fs.iter().zip(corners) {
-                        cop[0] += f[2] * c[0] / total;
-                        cop[1] += f[2] * c[1] / total;
-                    }
-                    polygon_margin(&self.polygons[fi], cop) <= COP_EDGE
-                } else {
+            match det.check(sim) {
+                Some(reason) => {
+                    fall = Some((sim.t - start, reason));
                     false
-                };
-                match (on_edge, edge_since[fi]) {
-                    (true, None) => edge_since[fi] = Some(t),
-                    (true, Some(t1)) if t - t1 > EDGE_TIME => {
-                        fall = Some((t - start, format!("CoP on the edge of {} for > {} ms", sim.feet[fi].name, EDGE_TIME * 1e3)));
-                        return false;
-                    }
-                    (false, _) => edge_since[fi] = None,
-                    _ => {}
                 }
+                None => true,
             }
-            true
         };
         while sim.t < end - 0.5 * sim.opts.dt {
             sim.step(&mut policy)?;

@@ -1,0 +1,91 @@
+//! Inverse-dynamics feed-forward of a reference trajectory with contacts:
+//! the torque that realizes (q_ref, v_ref, a_ref) with the contacts held,
+//!
+//! M(q)·a + h(q, v) = Sᵀτ + J_cᵀ f,
+//!
+//! (Mason 2014 eq. (2); τ₀ of §II-B is this at v = a = 0). The base rows,
+//! J_bᵀ f = (M a + h)_base, leave the internal forces free in double
+//! support; as in the design's τ₀ (`control::linearize::static_feedforward`)
+//! they are fixed by minimizing ‖τ‖ = ‖(M a + h)_joints − J_jᵀ f‖, here by
+//! the KKT system of that constrained least-squares problem,
+//!
+//! [J_j J_jᵀ  J_b; J_bᵀ  0]·[f; λ] = [J_j·(M a + h)_j; (M a + h)_b].
+//!
+//! The reference family keeps the feet fixed, so a_ref is consistent with
+//! J_c a + J̇_c v = 0 to the family's discretization.
+
+use crate::engine::contact::{contact_jacobian, Contact};
+use crate::engine::crba::crba;
+use crate::engine::rnea::nonlinear_effects;
+use crate::engine::Data;
+use crate::model::Model;
+use nalgebra::{DMatrix, DVector};
+
+/// τ (NU) realizing (q, v, a) with `contacts` held, minimum norm.
+pub fn inverse_dynamics_feedforward(model: &Model, data: &mut Data<f64>, q: &[f64], v: &[f64], a: &[f64], contacts: &[Contact]) -> Result<Vec<f64>, String> {
+    let nv = model.nv;
+    let nu = nv - 6;
+    let m = DMatrix::from_row_slice(nv, nv, crba(model, data, q));
+    let h = DVector::from_column_slice(nonlinear_effects(model, data, q, v));
+    let b = m * DVector::from_column_slice(a) + h;
+    let (mut jf, mut drift) = (Vec::new(), Vec::new());
+    contact_jacobian(model, data, q, v, contacts, &mut jf, &mut drift);
+    let rows = drift.len();
+    let jc = DMatrix::from_row_slice(rows, nv, &jf);
+    let jb = jc.columns(0, 6).clone_owned(); // m×6
+    let jj = jc.columns(6, nu).clone_owned(); // m×nu
+    let bb = b.rows(0, 6).clone_owned();
+    let bj = b.rows(6, nu).clone_owned();
+    let n = rows + 6;
+    let mut kkt = DMatrix::<f64>::zeros(n, n);
+    let jjt = &jj * jj.transpose();
+    kkt.view_mut((0, 0), (rows, rows)).copy_from(&jjt);
+    kkt.view_mut((0, rows), (rows, 6)).copy_from(&jb);
+    kkt.view_mut((rows, 0), (6, rows)).copy_from(&jb.transpose());
+    let mut rhs = DVector::<f64>::zeros(n);
+    rhs.rows_mut(0, rows).copy_from(&(&jj * &bj));
+    rhs.rows_mut(rows, 6).copy_from(&bb);
+    let x = kkt.lu().solve(&rhs).ok_or("feed-forward: singular KKT system (contacts cannot carry the base)")?;
+    let f = x.rows(0, rows).clone_owned();
+    let tau = bj - jj.transpose() * f;
+    if tau.iter().all(|t| t.is_finite()) {
+        Ok(tau.iter().copied().collect())
+    } else {
+        Err("feed-forward: non-finite torque".into())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::linearize::static_feedforward;
+    use crate::sim::scenario::tests::setup;
+
+    /// At rest it is the design's τ₀ (the same minimum-norm problem); with
+    /// an acceleration the equation of motion holds with some contact force.
+    #[test]
+    fn feedforward_is_the_static_tau0_at_rest_and_solves_the_dynamics() {
+        let (model, c) = setup();
+        let mut data = Data::<f64>::new(model);
+        for e in &c.schedule.entries {
+            let contacts = &c.schedule.set_contacts[e.set];
+            let z = vec![0.0; model.nv];
+            let t = inverse_dynamics_feedforward(model, &mut data, &e.q0, &z, &z, contacts).unwrap();
+            let s = static_feedforward(model, &mut data, &e.q0, contacts).unwrap();
+            let err = t.iter().zip(s.tau.iter()).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);
+            assert!(err < 1e-6 * (1.0 + s.tau.amax()), "pose {}: {err:e}", e.pose);
+            assert_eq!(e.tau0.len(), t.len());
+            let err0 = t.iter().zip(&e.tau0).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);
+            assert!(err0 < 1e-6 * (1.0 + s.tau.amax()), "pose {}: vs table τ₀ {err0:e}", e.pose);
+        }
+        // Dynamic: base rows balanced by some f, joint rows by τ.
+        let e = &c.schedule.entries[1];
+        let contacts = &c.schedule.set_contacts[e.set];
+        let v: Vec<f64> = (0..model.nv).map(|i| 0.1 * (i as f64).cos()).collect();
+        let a: Vec<f64> = (0..model.nv).map(|i| 0.5 * (i as f64 * 0.7).sin()).collect();
+        let t = inverse_dynamics_feedforward(model, &mut data, &e.q0, &v, &a, contacts).unwrap();
+        let t0 = inverse_dynamics_feedforward(model, &mut data, &e.q0, &vec![0.0; model.nv], &vec![0.0; model.nv], contacts).unwrap();
+        let d = t.iter().zip(&t0).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);
+        assert!(d > 1e-3, "the dynamics changed nothing");
+    }
+}

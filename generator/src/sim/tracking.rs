@@ -1,0 +1,122 @@
+//! Reference tracking with the designed gain table: the policy of the
+//! squat, pose-change and contact-switch scenarios,
+//!
+//! τ = Σ_k w_k · (τ₀,k − K_k · [q ⊖ q_ref(t); v − v_ref(t)]),
+//!
+//! saturated at the effort limits. The nominal q₀ of each table entry is
+//! replaced by the time-varying reference q_ref(t) of a
+//! [`super::reference`] family; the feed-forward τ₀ and the gains K are the
+//! table's. The weights w_k are either
+//!
+//! - [`Gains::Fixed`]: one entry, w = 1 — "without relinearization (i.e.
+//!   constant gains and feed-forward torques)", Mason 2014 Fig. 6;
+//! - [`Gains::Scheduled`]: the runtime's own [`lookup`] of (set, schedule)
+//!   with the reference's scheduling value, (1 − w, w) on the bracketing
+//!   entries, exactly as the emitted crate's `step` blends them;
+//! - [`Gains::Blend`]: two entries with a weight given by the reference
+//!   (the hand-over between contact sets, "Combine Multiple Controllers").
+//!
+//! With [`RefState::tau_ff`] the feed-forward τ₀ of every entry is
+//! replaced by the reference's own (its inverse dynamics).
+//!
+//! Each law is the runtime's [`law`] kernel (the one the emitted `step`
+//! runs) on an entry whose q₀ is q_ref and on the velocity error; at
+//! q_ref = q₀, v_ref = 0 and a fixed entry this is the emitted `step`.
+
+use super::integrator::Policy;
+use crate::control::law::EngineController;
+use crate::model::Model;
+use tauforge_runtime::control::{law, lookup, saturate, GainEntry};
+
+/// Which entries of the table act, and with what weight.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Gains {
+    /// One table entry.
+    Fixed(usize),
+    /// The table's interpolation in this contact set at the reference's
+    /// scheduling value.
+    Scheduled(u16),
+    /// (1 − w)·entry a + w·entry b, w from the reference.
+    Blend(usize, usize),
+}
+
+/// The reference at one instant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RefState {
+    /// q_ref (NQ).
+    pub q: Vec<f64>,
+    /// v_ref (NV).
+    pub v: Vec<f64>,
+    /// Scheduling value ([`Gains::Scheduled`]) or blend weight
+    /// ([`Gains::Blend`]).
+    pub schedule: f64,
+    /// Gains of this instant.
+    pub gains: Gains,
+    /// Feed-forward replacing the entries' τ₀ (e.g. the inverse dynamics
+    /// of the reference, [`super::feedforward`]); None: the table's τ₀.
+    pub tau_ff: Option<Vec<f64>>,
+}
+
+/// The tracking policy: the reference as a function of time, sampled at
+/// each control tick (tick n at `t0 + n·control_dt`).
+pub struct Tracking<'m> {
+    /// The table.
+    pub law: EngineController<f64>,
+    /// The reference.
+    pub reference: Box<dyn FnMut(f64) -> Result<RefState, String> + 'm>,
+    /// Time of the first tick.
+    pub t0: f64,
+    /// Control period.
+    pub control_dt: f64,
+    ticks: u64,
+    /// The reference of the last tick.
+    pub last: Option<RefState>,
+}
+
+impl<'m> Tracking<'m> {
+    /// The gain table of `c` (designed for `model`) tracking `reference`.
+    pub fn new(model: &Model, s: &crate::control::schedule::GainSchedule, t0: f64, control_dt: f64, reference: Box<dyn FnMut(f64) -> Result<RefState, String> + 'm>) -> Self {
+        Tracking { law: EngineController::new(model, s), reference, t0, control_dt, ticks: 0, last: None }
+    }
+
+    fn one(&self, k: usize, r: &RefState, q: &[f64], verr: &[f64], scratch: &mut [f64], out: &mut [f64]) -> Result<(), String> {
+        let e = self.law.entries.get(k).ok_or_else(|| format!("no gain-table entry {k}"))?;
+        let tau0 = r.tau_ff.as_deref().unwrap_or(&e.tau0);
+        let g = GainEntry { set: e.set, schedule: e.schedule, q0: &r.q, tau0, k: &e.k };
+        law(&g, &self.law.layout, q, verr, scratch, out).map_err(|e| format!("{e:?}"))
+    }
+}
+
+impl Policy for Tracking<'_> {
+    fn tau(&mut self, q: &[f64], v: &[f64], tau: &mut [f64]) -> Result<(), String> {
+        let t = self.t0 + self.ticks as f64 * self.control_dt;
+        self.ticks += 1;
+        let r = (self.reference)(t)?;
+        let verr: Vec<f64> = v.iter().zip(&r.v).map(|(a, b)| a - b).collect();
+        let mut scratch = vec![0.0; v.len()];
+        let (a, b, w) = match r.gains {
+            Gains::Fixed(k) => (k, k, 0.0),
+            Gains::Blend(a, b) => (a, b, r.schedule.clamp(0.0, 1.0)),
+            Gains::Scheduled(set) => {
+                let table = self.law.table();
+                let br = lookup(&table, set, r.schedule).map_err(|e| format!("{e:?}"))?;
+                (br.lo, br.hi, br.w)
+            }
+        };
+        self.one(a, &r, q, &verr, &mut scratch, tau)?;
+        if w != 0.0 {
+            let mut hi = vec![0.0; tau.len()];
+            self.one(b, &r, q, &verr, &mut scratch, &mut hi)?;
+            for (t, h) in tau.iter_mut().zip(&hi) {
+                *t = (1.0 - w) * *t + w * h;
+            }
+        }
+        saturate(tau, &self.law.effort_limit);
+        self.last = Some(r);
+        if tau.iter().all(|x| x.is_finite()) {
+            Ok(())
+        } else {
+            Err("non-finite torque".into())
+        }
+    }
+}
