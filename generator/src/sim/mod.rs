@@ -9,13 +9,15 @@
 //! [`reference`] (consistent reference poses by whole-body IK),
 //! [`feedforward`] (inverse dynamics of a reference with contacts),
 //! [`tracking`] (the gain table tracking a time-varying reference),
-//! [`squat`] (Mason 2014 Fig. 6).
+//! [`squat`] (Mason 2014 Fig. 6), [`pose_change`] (a move to a new
+//! nominal pose).
 
 pub mod benchmark;
 pub mod contact;
 pub mod controllers;
 pub mod feedforward;
 pub mod integrator;
+pub mod pose_change;
 pub mod reference;
 pub mod scenario;
 pub mod squat;

@@ -189,6 +189,31 @@ impl PoseFamily {
     }
 }
 
+/// Minimum-jerk progress from 0 to 1 over [t0, t0 + T]: (s, ṡ), with
+/// s = 10u³ − 15u⁴ + 6u⁵, u = (t − t0)/T clamped (zero velocity and
+/// acceleration at both ends).
+pub fn min_jerk(t: f64, t0: f64, period: f64) -> (f64, f64) {
+    let u = ((t - t0) / period).clamp(0.0, 1.0);
+    let s = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+    let ds = if (t - t0) / period > 0.0 && (t - t0) / period < 1.0 { 30.0 * u * u * (1.0 - u) * (1.0 - u) / period } else { 0.0 };
+    (s, ds)
+}
+
+/// The path from `qa` to `qb` on `n` + 1 points: the geodesic
+/// interpolation q_a ⊕ s·(q_b ⊖ q_a), each point projected by [`solve_pose`]
+/// onto `targets(s)` (minimum-norm correction from the interpolation, not
+/// continuation, so the path stays near the straight line).
+pub fn path(model: &Model, qa: &[f64], qb: &[f64], n: usize, mut targets: impl FnMut(f64) -> Targets) -> Result<PoseFamily, String> {
+    let d = difference(model, qa, qb);
+    let mut q = Vec::with_capacity(n + 1);
+    for i in 0..=n {
+        let s = i as f64 / n as f64;
+        let guess = integrate(model, qa, &d.iter().map(|x| s * x).collect::<Vec<_>>());
+        q.push(solve_pose(model, &guess, &targets(s)).map_err(|e| format!("path point s = {s:.3}: {e}"))?);
+    }
+    Ok(PoseFamily { s0: 0.0, ds: 1.0 / n as f64, q })
+}
+
 /// The world placements of `frames` at `q`.
 pub fn placements(model: &Model, q: &[f64], frames: &[usize]) -> Vec<(usize, Se3<f64>)> {
     let mut data = Data::<f64>::new(model);

@@ -120,3 +120,56 @@ impl Policy for Tracking<'_> {
         }
     }
 }
+
+/// How a tracking run ended.
+pub struct TrackRun<'m> {
+    /// Time and reason of a fall.
+    pub fall: Option<(f64, String)>,
+    /// The simulator at the end.
+    pub sim: super::integrator::Sim<'m>,
+    /// Wall time (s).
+    pub wall_time: f64,
+}
+
+/// Runs `policy` from `q0` at rest until `t_end` with the push scenarios'
+/// fall rules (feet flagged by `swing(t)` are not checked), calling
+/// `sample` every control tick.
+#[allow(clippy::too_many_arguments)]
+pub fn run_tracking<'m>(
+    model: &'m Model,
+    q0: Vec<f64>,
+    feet: Vec<super::integrator::Foot>,
+    opts: super::integrator::SimOptions,
+    t_end: f64,
+    policy: &mut dyn Policy,
+    mut swing: impl FnMut(f64) -> Vec<bool>,
+    mut sample: impl FnMut(&mut super::integrator::Sim<'m>),
+) -> Result<TrackRun<'m>, super::integrator::SimError> {
+    use super::integrator::Sim;
+    use super::reference::placements;
+    use super::scenario::FallDetector;
+    let t_wall = std::time::Instant::now();
+    let mut data = crate::engine::Data::<f64>::new(model);
+    let _ = crate::engine::com::center_of_mass(model, &mut data, &q0);
+    let weight = data.mass * model.gravity[2].abs();
+    let soles0 = placements(model, &q0, &feet.iter().map(|x| x.frame).collect::<Vec<_>>()).iter().map(|p| p.1.trans).collect();
+    let polygons = feet.iter().map(|x| x.corners.iter().map(|k| [k[0], k[1]]).collect()).collect();
+    let mut det = FallDetector::from_parts(soles0, polygons, weight);
+    let mut sim = Sim::new(model, q0, vec![0.0; model.nv], feet, opts)?;
+    let every = (opts.control_dt / opts.dt).round().max(1.0) as u64;
+    let mut k = 0u64;
+    let mut fall = None;
+    while sim.t < t_end - 0.5 * opts.dt {
+        sim.step(policy)?;
+        det.swing = swing(sim.t);
+        if let Some(r) = det.check(&sim) {
+            fall = Some((sim.t, r));
+            break;
+        }
+        k += 1;
+        if k % every == 0 {
+            sample(&mut sim);
+        }
+    }
+    Ok(TrackRun { fall, sim, wall_time: t_wall.elapsed().as_secs_f64() })
+}
