@@ -10,10 +10,11 @@
 //! [`feedforward`] (inverse dynamics of a reference with contacts),
 //! [`tracking`] (the gain table tracking a time-varying reference),
 //! [`squat`] (Mason 2014 Fig. 6), [`pose_change`] (a move to a new
-//! nominal pose).
+//! nominal pose), [`contact_switch`] (double → single → double support).
 
 pub mod benchmark;
 pub mod contact;
+pub mod contact_switch;
 pub mod controllers;
 pub mod feedforward;
 pub mod integrator;
