@@ -88,12 +88,31 @@ pub struct SimOptions {
     pub contact: ContactParams,
     /// Ground contact on (off: a free-floating robot).
     pub ground: bool,
+    /// Joint limits on: the applied torque is clamped to the URDF effort
+    /// limits (whatever the controller asks) and each position limit is a
+    /// unilateral spring-damper, [`JointStop`].
+    pub limits: bool,
 }
 
+/// A joint's position stop: past a limit, τ = k·δ − d·θ̇ pushing back
+/// (never pulling), δ the overshoot, taken linearly-implicitly like the
+/// contacts. k = 10⁴ N·m/rad, d = 50 N·m·s/rad.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointStop {
+    /// Stiffness (N·m/rad).
+    pub k: f64,
+    /// Damping (N·m·s/rad).
+    pub d: f64,
+}
+
+/// The stops of [`SimOptions::limits`].
+pub const JOINT_STOP: JointStop = JointStop { k: 1.0e4, d: 50.0 };
+
 impl Default for SimOptions {
-    /// dt = 0.5 ms, 1 kHz control, no delay, no noise, default contact.
+    /// dt = 0.5 ms, 1 kHz control, no delay, no noise, default contact,
+    /// joint limits on.
     fn default() -> Self {
-        SimOptions { dt: 5e-4, control_dt: 1e-3, delay: false, noise: None, contact: ContactParams::default(), ground: true }
+        SimOptions { dt: 5e-4, control_dt: 1e-3, delay: false, noise: None, contact: ContactParams::default(), ground: true, limits: true }
     }
 }
 
@@ -199,6 +218,10 @@ pub struct Sim<'m> {
     jbuf: Vec<f64>,
     jc: Vec<f64>,
     a: DMatrix<f64>,
+    /// Effort limits (NU; 0: none), from the URDF.
+    pub effort_limit: Vec<f64>,
+    /// Position limits: (q index, v index, lower, upper).
+    pub position_limits: Vec<(usize, usize, f64, f64)>,
 }
 
 /// The 3×NV point Jacobian (row-major) of world point `p` rigidly attached
@@ -254,6 +277,8 @@ impl<'m> Sim<'m> {
             jbuf: vec![0.0; 6 * model.nv],
             jc: vec![0.0; 3 * model.nv],
             a: DMatrix::zeros(model.nv, model.nv),
+            effort_limit: if opts.limits { crate::control::schedule::effort_limits(model).0 } else { vec![0.0; nu] },
+            position_limits: if opts.limits { super::reference::position_limits(model) } else { Vec::new() },
         })
     }
 
@@ -363,7 +388,20 @@ impl<'m> Sim<'m> {
             gen[i] -= h[i];
         }
         for (i, t) in self.tau.iter().enumerate() {
-            gen[6 + i] += t;
+            let l = self.effort_limit.get(i).copied().unwrap_or(0.0);
+            gen[6 + i] += if l > 0.0 { t.clamp(-l, l) } else { *t };
+        }
+        for &(iq, iv, lo, hi) in &self.position_limits {
+            let (x, w) = (self.q[iq], self.v[iv]);
+            let (depth, sign) = if x < lo { (lo - x, 1.0) } else if x > hi { (x - hi, -1.0) } else { continue };
+            // Along the stop's normal (sign·θ̇ is the rate into the joint range).
+            let f = JOINT_STOP.k * depth + JOINT_STOP.d * sign * w * -1.0;
+            if f <= 0.0 {
+                continue;
+            }
+            gen[iv] += sign * f;
+            self.a[(iv, iv)] += dt * JOINT_STOP.d + dt * dt * JOINT_STOP.k;
+            kv[iv] += JOINT_STOP.k * w;
         }
         let m = crba(model, &mut self.data, q);
         for i in 0..nv {
@@ -452,7 +490,7 @@ mod tests {
         model.gravity = [0.0; 3];
         let q = model.neutral();
         let v: Vec<f64> = (0..model.nv).map(|i| 0.3 * ((i as f64) * 1.3).sin()).collect();
-        let opts = SimOptions { dt: 5e-5, control_dt: 5e-5, ground: false, ..Default::default() };
+        let opts = SimOptions { dt: 5e-5, control_dt: 5e-5, ground: false, limits: false, ..Default::default() };
         let mut sim = Sim::new(model, q, v, vec![], opts).unwrap();
         let e0 = sim.energy();
         let mut worst = 0.0f64;
@@ -473,6 +511,46 @@ mod tests {
         let d = free_flight_drift(&mut m);
         println!("relative energy drift over 5 s: {d:e}");
         assert!(d < 1e-4, "relative energy drift {d:e}");
+    }
+
+    /// Commands far above a 5 N·m knee limit, pushing it toward its upper
+    /// stop: with the limits on, the applied torque is clamped and the stop
+    /// holds the knee within 0.05 rad of the limit (measured 0.025 at the
+    /// impact; 1e4 N·m unclamped would
+    /// sink 1 rad into the stop); off, 5 N·m runs it past.
+    #[test]
+    fn integrator_joint_limits_stop_and_effort_clamp() {
+        struct Push(usize, f64);
+        impl Policy for Push {
+            fn tau(&mut self, _q: &[f64], _v: &[f64], tau: &mut [f64]) -> Result<(), String> {
+                tau.iter_mut().for_each(|t| *t = 0.0);
+                tau[self.0] = self.1;
+                Ok(())
+            }
+        }
+        let mut m = humanoid();
+        m.gravity = [0.0; 3];
+        // A 5 N·m knee, so the free-floating leg stays slow.
+        let k = m.bodies.iter().position(|b| b.joint_name == "l_knee_pitch").unwrap();
+        m.bodies[k].limits.effort = Some(5.0);
+        let knee = &m.bodies[k];
+        let (iq, iv, hi) = (knee.idx_q, knee.idx_v, knee.limits.upper.unwrap());
+        let run = |limits: bool, cmd: f64| {
+            let opts = SimOptions { ground: false, limits, ..Default::default() };
+            let mut sim = Sim::new(&m, m.neutral(), vec![0.0; m.nv], vec![], opts).unwrap();
+            let mut worst = f64::NEG_INFINITY;
+            while sim.t < 2.0 {
+                sim.step(&mut Push(iv - 6, cmd)).unwrap();
+                worst = worst.max(sim.q[iq]);
+            }
+            worst
+        };
+        // Off: the 5 N·m the clamp lets through, with no stop.
+        let (on, off) = (run(true, 1e4), run(false, 5.0));
+        println!("knee peak: {on:.4} rad with limits (upper {hi}), {off:.1} rad without");
+        assert!(on <= hi + 0.05, "{on} vs {hi}");
+        assert!(on > hi - 0.05, "the knee should reach its stop: {on}");
+        assert!(off > hi + 1.0, "{off}");
     }
 
     #[test]

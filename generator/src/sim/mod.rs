@@ -18,6 +18,7 @@ pub mod contact_switch;
 pub mod controllers;
 pub mod feedforward;
 pub mod integrator;
+pub mod plots;
 pub mod pose_change;
 pub mod reference;
 pub mod scenario;

@@ -132,6 +132,10 @@ pub struct RunReport {
     /// CoM error against time after the push start: (t, ‖c − c_nom‖).
     #[serde(skip)]
     pub com_trace: Vec<(f64, f64)>,
+    /// Every 10 ms after the push start: (t, q, θ − θ₀ (NU), τ (NU)), for
+    /// the plots.
+    #[serde(skip)]
+    pub frames: Vec<(f64, Vec<f64>, Vec<f64>, Vec<f64>)>,
 }
 
 /// The sole frames and corners of the contacts of `set`, from the
@@ -337,6 +341,8 @@ pub struct Bench<'m> {
     pub weight: f64,
     /// Wall time of the settling (s).
     pub settle_wall: f64,
+    /// The nominal q₀.
+    pub sim_q0: Vec<f64>,
 }
 
 impl<'m> Bench<'m> {
@@ -352,7 +358,7 @@ impl<'m> Bench<'m> {
         let mut sim = Sim::new(model, q0.to_vec(), vec![0.0; model.nv], feet, opts)?;
         let mut pol = policy.clone();
         sim.run_until(SETTLE, &mut pol, |_| true)?;
-        Ok(Bench { sim, policy, com_nominal, soles0, polygons, weight, settle_wall: t0.elapsed().as_secs_f64() })
+        Ok(Bench { sim, policy, com_nominal, soles0, polygons, weight, settle_wall: t0.elapsed().as_secs_f64(), sim_q0: q0.to_vec() })
     }
 
     /// Pushes with scenario `s` at `force` N (its direction, point,
@@ -377,6 +383,7 @@ impl<'m> Bench<'m> {
         let mut fall: Option<(f64, String)> = None;
         let mut peak = 0.0f64;
         let mut trace = Vec::new();
+        let mut frames = Vec::new();
         let end = start + s.duration + RECOVERY_WINDOW;
         let nominal = self.com_nominal;
         let err = |c: [f64; 3]| ((c[0] - nominal[0]).powi(2) + (c[1] - nominal[1]).powi(2) + (c[2] - nominal[2]).powi(2)).sqrt();
@@ -401,6 +408,10 @@ impl<'m> Bench<'m> {
                 let e = err(sim.com());
                 peak = peak.max(e);
                 trace.push((sim.t - start, e));
+                if k % (10 * every) == 0 {
+                    let q0 = &self.sim_q0;
+                    frames.push((sim.t - start, sim.q.clone(), sim.q[7..].iter().zip(&q0[7..]).map(|(a, b)| a - b).collect(), sim.tau.clone()));
+                }
             }
         }
         let final_err = err(sim.com());
@@ -411,7 +422,7 @@ impl<'m> Bench<'m> {
             None if final_err < COM_TOL && joint_rate < JOINT_RATE_TOL => Outcome::Recovered,
             None => Outcome::NotRecovered { com_error: final_err, joint_rate },
         };
-        Ok(RunReport { outcome, peak_com_error: peak, final_com_error: final_err, sim_time: sim.t, wall_time: t0.elapsed().as_secs_f64(), com_trace: trace })
+        Ok(RunReport { outcome, peak_com_error: peak, final_com_error: final_err, sim_time: sim.t, wall_time: t0.elapsed().as_secs_f64(), com_trace: trace, frames })
     }
 
     /// The largest force (N) at the scenario's duration whose push is
