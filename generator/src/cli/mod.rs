@@ -2,7 +2,7 @@
 //!
 //! - `tauforge inspect URDF [--fixed-base] [--couple-mimic] [--lenient] [--json]`
 //! - `tauforge generate INPUT --out DIR [--fixed-base] [--lenient] [--scalar f32|f64] [--frames A,B] [--name NAME]`
-//! - `tauforge simulate CONFIG --scenario NAME [--controller NAME] [--json]`
+//! - `tauforge simulate CONFIG --scenario NAME [--controller NAME] [--frequency F] [--amplitude A] [--json]`
 //! - `tauforge benchmark CONFIG [--out DIR] [--quick]`
 //! - `tauforge eval URDF [--fixed-base] [--couple-mimic] [--lenient] --input SAMPLES.json [--frames A,B]`
 //! - `tauforge identify CAD.urdf --log LOG.json --out IDENTIFIED.urdf [--report report.md] [--max-cond 1e3] [--symmetric] [--half-window 3]`
@@ -144,10 +144,11 @@ enum Command {
     Simulate {
         /// A TOML config with a [controller] table and sole corners.
         config: PathBuf,
-        /// push-back, push-back-150, push-front, push-side or push-shoulder.
+        /// push-back, push-back-150, push-front, push-side, push-shoulder, squat, pose-change or contact-switch.
         #[arg(long)]
         scenario: String,
-        /// lqr, lqr-momentum (the config re-designed with that kind), pd, or a [[reduced]] name.
+        /// lqr, lqr-momentum (the config re-designed with that kind), pd, or a [[reduced]] name;
+        /// squat: lqr (fixed K, τ₀), lqr-scheduled or lqr-id (inverse-dynamics feed-forward); pose-change: lqr or lqr-id.
         #[arg(long, default_value = "lqr")]
         controller: String,
         /// Gain-table pose (default: the first).
@@ -171,6 +172,12 @@ enum Command {
         /// Print JSON.
         #[arg(long)]
         json: bool,
+        /// Squat frequency (Hz).
+        #[arg(long, default_value_t = 1.0)]
+        frequency: f64,
+        /// Squat amplitude (m).
+        #[arg(long, default_value_t = crate::sim::squat::SQUAT_AMPLITUDE)]
+        amplitude: f64,
     },
 }
 
@@ -191,8 +198,8 @@ where
     match cli.command {
         Command::Inspect { robot, json } => inspect::run(&robot, json),
         Command::Benchmark { config, out, quick } => benchmark::run(&config, &out, quick),
-        Command::Simulate { config, scenario, controller, pose, force, max, dt, delay, noise, json } => {
-            simulate::run(&config, &simulate::SimulateArgs { scenario, controller, pose, force, max, dt, delay, noise, json })
+        Command::Simulate { config, scenario, controller, pose, force, max, dt, delay, noise, json, frequency, amplitude } => {
+            simulate::run(&config, &simulate::SimulateArgs { scenario, controller, pose, force, max, dt, delay, noise, json, frequency, amplitude })
         }
         Command::Eval { robot, input, frames } => eval::run(&robot, &input, &frames),
         Command::Identify { robot, log, out, report, max_cond, symmetric, half_window } => {

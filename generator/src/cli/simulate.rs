@@ -3,6 +3,9 @@
 //! (or `--pose`), pushes it and prints the outcome, the peak CoM error and
 //! the simulated-time / wall-time ratio. `--max` also bisects the largest
 //! rejected force and compares its impulse with the capture-point bound.
+//! `squat` (`--frequency`, `--amplitude`; `--controller lqr`,
+//! `lqr-scheduled` or `lqr-id`), `pose-change` (`lqr`, `lqr-id`) and
+//! `contact-switch` run the tracking scenarios and print their reports.
 
 use crate::config::{Config, Controller};
 use crate::sim::controllers::policy;
@@ -32,6 +35,62 @@ pub struct SimulateArgs {
     pub noise: Option<f64>,
     /// JSON output.
     pub json: bool,
+    /// Squat frequency (Hz).
+    pub frequency: f64,
+    /// Squat amplitude (m).
+    pub amplitude: f64,
+}
+
+/// The tracking scenarios (not pushes): `squat`, `pose-change`,
+/// `contact-switch`, each with the full LQR's gain table.
+pub const TRACKING: [&str; 3] = ["squat", "pose-change", "contact-switch"];
+
+fn run_tracking(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Error>> {
+    use crate::sim::{contact_switch, pose_change, squat};
+    let cfg = Config::from_toml_file(config)?;
+    let model = cfg.load_model()?;
+    let c = design(&cfg, &model, false, config)?;
+    let opts = SimOptions { dt: a.dt, delay: a.delay, noise: a.noise.map(|q| Noise { q, v: 10.0 * q, seed: 1 }), ..SimOptions::default() };
+    let v = match a.scenario.as_str() {
+        "squat" => {
+            let g = match a.controller.as_str() {
+                "lqr" => squat::SquatGains::Fixed,
+                "lqr-scheduled" => squat::SquatGains::Scheduled,
+                "lqr-id" => squat::SquatGains::FixedInverseDynamics,
+                o => return Err(format!("--controller {o}: the squat runs lqr (fixed K, τ₀), lqr-scheduled or lqr-id (fixed K, inverse-dynamics feed-forward)").into()),
+            };
+            let sq = squat::Squat::prepare(&model, &c, 0, a.amplitude)?;
+            serde_json::to_value(squat::run(&model, &c, &sq, opts, a.frequency, g)?)?
+        }
+        "pose-change" => {
+            let id = match a.controller.as_str() {
+                "lqr" => false,
+                "lqr-id" => true,
+                o => return Err(format!("--controller {o}: pose-change runs lqr (the table) or lqr-id").into()),
+            };
+            let pc = pose_change::PoseChange::prepare(&model, &c, 0)?;
+            serde_json::to_value(pose_change::run(&model, &c, &pc, opts, id)?)?
+        }
+        _ => {
+            let c2 = match contact_switch::single_support_config(&cfg, &model, &c)? {
+                Some(cfg2) => cfg2.design_controller(&model)?.ok_or("no controller")?,
+                None => c,
+            };
+            let cs = contact_switch::ContactSwitch::prepare(&model, &c2)?;
+            serde_json::to_value(contact_switch::run(&model, &c2, &cs, opts)?)?
+        }
+    };
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&json!({ "scenario": a.scenario, "controller": a.controller, "report": v }))?);
+    } else {
+        println!("scenario {}, controller {}", a.scenario, a.controller);
+        if let Some(o) = v.as_object() {
+            for (k, x) in o {
+                println!("{k}: {x}");
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Designs `cfg`'s controller for `model`; with `momentum`, the same
@@ -52,8 +111,16 @@ pub fn design(cfg: &Config, model: &crate::model::Model, momentum: bool, config:
 
 /// Runs `simulate`.
 pub fn run(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Error>> {
+    if TRACKING.contains(&a.scenario.as_str()) {
+        return run_tracking(config, a);
+    }
     let s = scenario(&a.scenario).ok_or_else(|| {
-        format!("--scenario {}: unknown (known: {})", a.scenario, SCENARIOS.iter().map(|s| s.name).collect::<Vec<_>>().join(", "))
+        format!(
+            "--scenario {}: unknown (known: {}, {})",
+            a.scenario,
+            SCENARIOS.iter().map(|s| s.name).collect::<Vec<_>>().join(", "),
+            TRACKING.join(", ")
+        )
     })?;
     let momentum = a.controller == "lqr-momentum";
     let cfg = Config::from_toml_file(config)?;
@@ -125,5 +192,7 @@ mod tests {
         assert!(e.contains("k9") && e.contains("k5"), "{e}");
         let e = cli(&["--scenario", "push-back", "--dt", "0.002"]).unwrap_err().to_string();
         assert!(e.contains("dt"), "{e}");
+        let e = cli(&["--scenario", "squat", "--controller", "k5"]).unwrap_err().to_string();
+        assert!(e.contains("k5") && e.contains("lqr-id"), "{e}");
     }
 }

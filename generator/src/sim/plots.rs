@@ -30,10 +30,9 @@ fn line(px: &mut [u8], w: usize, h: usize, a: (f64, f64), b: (f64, f64), c: [u8;
 }
 
 /// A line plot of `series` ((x, y) points, colour) in a `w`×`h` image,
-/// x from `x_range`, y from `y_range` (None: from the data, with 0
-/// included). Returns the image and the y range used.
+/// x from `x_range`, y from `y_range` (None: from the data, padded 5 %). Returns the image and the y range used.
 pub fn line_plot(series: &[(Vec<(f64, f64)>, [u8; 3])], w: usize, h: usize, x_range: (f64, f64), y_range: Option<(f64, f64)>) -> ((usize, usize, Vec<u8>), (f64, f64)) {
-    let (mut lo, mut hi) = y_range.unwrap_or((0.0, 0.0));
+    let (mut lo, mut hi) = y_range.unwrap_or((f64::INFINITY, f64::NEG_INFINITY));
     if y_range.is_none() {
         for (s, _) in series {
             for &(_, y) in s {
@@ -42,6 +41,9 @@ pub fn line_plot(series: &[(Vec<(f64, f64)>, [u8; 3])], w: usize, h: usize, x_ra
                     hi = hi.max(y);
                 }
             }
+        }
+        if lo > hi {
+            (lo, hi) = (0.0, 1.0);
         }
         let pad = 0.05 * (hi - lo).max(1e-12);
         lo -= pad;
@@ -129,7 +131,7 @@ mod tests {
     fn plots_line_plot_draws_and_writes() {
         let s = vec![((0..=10).map(|i| (i as f64 * 0.1, i as f64)).collect::<Vec<_>>(), [255, 0, 0])];
         let ((w, h, px), (lo, hi)) = line_plot(&s, 200, 100, (0.0, 1.0), None);
-        assert!(lo < 0.0 + 1e-9 && hi > 10.0);
+        assert!(lo < 0.0 && hi > 10.0);
         let red = |x: usize, y: usize| (y.saturating_sub(2)..(y + 3).min(h)).any(|yy| px[3 * (yy * w + x)..3 * (yy * w + x) + 3] == [255, 0, 0]);
         assert!(red(12, 88) && red(188, 12) && !red(188, 88));
         let path = std::env::temp_dir().join(format!("tauforge-plot-{}.png", std::process::id()));
