@@ -274,7 +274,8 @@ mod tests {
     /// lower_body16 has its own left-support set; humanoid38 gets one.
     /// Both switch double → single (swing foot up) → double. Ignored: it
     /// does not complete yet (measured: lower_body16's right sole rolls on
-    /// its edge for > 20 ms at 1.49 s, during the weight shift, w ≈ 0.65).
+    /// its edge for > 20 ms at 1.45 s, 0.95 s into the weight shift;
+    /// humanoid38 slides a sole at 0.87 s).
     #[test]
     #[ignore]
     fn contact_switch_double_single_double() {
