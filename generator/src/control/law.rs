@@ -122,7 +122,8 @@ mod tests {
             x[m.nv + i] = v[i];
         }
         let expect = DVector::from_column_slice(&e.tau0) - &e.k * x;
-        ctrl.step(0, 0.0, &q, &v, &mut tau).unwrap();
+        // Inside every effort limit: computed, nothing clamped.
+        assert_eq!(ctrl.step(0, 0.0, &q, &v, &mut tau).unwrap(), tauforge_runtime::control::Status::Ok);
         let err = (DVector::from_column_slice(&tau) - &expect).amax();
         assert!(err < 1e-9 * expect.amax(), "{err}");
         // Unknown set → error, zeros.
