@@ -33,7 +33,7 @@ pub struct EngineReduced<T> {
     pub k_hat: Vec<T>,
     /// T (NU × k).
     pub t_map: Vec<T>,
-    /// N (NU × NU) or empty.
+    /// N·diag(I_j) (NU × NU, the joint PD's per-joint inertia folded in) or empty.
     pub null: Vec<T>,
     /// k_p.
     pub kp: T,
@@ -50,7 +50,7 @@ impl<T: Real> EngineReduced<T> {
     /// gain schedule, `joint_pd` as designed.
     pub fn new(model: &Model, c: &ReducedController, joint_pd: Option<(f64, f64)>, effort_limit: &[f64]) -> Self {
         let (kp, kd, null) = match joint_pd {
-            Some((kp, kd)) => (kp, kd, rows(&c.torque_map.null)),
+            Some((kp, kd)) => (kp, kd, rows(&c.null_scaled)),
             None => (0.0, 0.0, Vec::new()),
         };
         EngineReduced {
@@ -106,7 +106,7 @@ mod tests {
     fn law_reduced_tick_equals_the_folded_gain() {
         let (model, q0, contacts, tau0, lin) = setup();
         let _ = contacts.len();
-        for joint_pd in [None, Some((200.0, 0.8))] {
+        for joint_pd in [None, Some(crate::reduce::reduced_lqr::DEFAULT_JOINT_PD)] {
             let opts = ReducedLqrOptions { k: 5, joint_pd, ..Default::default() };
             let c = design_reduced_from(&model, &q0, &contacts, &tau0, &lin, &opts).unwrap();
             let e = EngineReduced::<f64>::new(&model, &c, joint_pd, &vec![0.0; model.nv - 6]);

@@ -20,10 +20,12 @@
 //! `Bᵤ = ŪᵀSᵀ` — fixed matrices, computed once ([`TorqueMap`]). `Δτ_d` is
 //! the optional term toward desired joint trajectories (the lecture's
 //! "desired joint trajectories" cost): here a joint PD toward `θ₀`,
-//! `Δτ_d = −k_p·Δθ_j − k_d·Δθ̇_j` ([`ReducedLqrOptions::joint_pd`]), which
+//! `Δτ_d = −diag(I)·(k_p·Δθ_j + k_d·Δθ̇_j)` ([`ReducedLqrOptions::joint_pd`]), which
 //! acts only in the null space of the input map and so leaves `u` exact.
 //! The controller is `τ = τ₀ − K_full·[Δθ; Δθ̇]` with
-//! `K_full = T·K̂·blkdiag(Ūᵀ, Ūᵀ) + N·[k_p·S, k_d·S]`.
+//! `K_full = T·K̂·blkdiag(Ūᵀ, Ūᵀ) + N·diag(I)·[k_p·S, k_d·S]`, the joint
+//! gains scaled by each joint's effective inertia `I_j = 1/(M⁻¹)_jj`
+//! ([`DEFAULT_JOINT_PD`]).
 
 use super::reduction::{reduce, Reduction};
 use super::stiffness::{fit_stiffness, StiffnessFit, StiffnessOptions};
@@ -38,9 +40,12 @@ use crate::engine::data::Data;
 use crate::model::Model;
 use nalgebra::{DMatrix, DVector};
 
-/// Default null-space joint PD `(k_p, k_d)` of [`ReducedLqrOptions`].
+/// Default null-space joint PD `(k_p, k_d)` of [`ReducedLqrOptions`], per
+/// unit of effective joint inertia: joint `j` gets `k_p·I_j` and `k_d·I_j`
+/// with `I_j = 1/(M⁻¹)_jj` the free-body effective inertia ([`joint_inertia`]), i.e. `k_p = ω²`,
+/// `k_d = 2ζω` with `ω = 100 rad/s`, `ζ = 1`.
 ///
-/// Why a default at all: the full projected model of humanoid38 in double
+/// Why a joint term at all: the full projected model of humanoid38 in double
 /// support has ten open-loop unstable modes (real eigenvalues of `A_r` from
 /// 3.0 to 25.9 s⁻¹: every mode with negative stiffness, modal `Ĝ_ii`
 /// −200, −99, −84, −79, −38, −34, … in the full-rank Galerkin stiffness).
@@ -53,16 +58,49 @@ use nalgebra::{DMatrix, DVector};
 /// `k = 18…25` give `ρ = 1` to six digits (the last, lightest modes have
 /// zero gravity stiffness and stay undamped double integrators); only
 /// `k = l = 26` is stable by itself (`ρ ≈ 0.99687`, tested).
-/// The lecture's controller adds a desired-joint-
-/// trajectory term; here it is a joint PD toward `θ₀` filtered by `N`, so
-/// `u` is reproduced exactly. `k_p = 200` is above the largest negative
-/// modal stiffness (200); `k_d` is bounded by the lightest link at 1 kHz
-/// (`σ_max(Φ₀)·k_d·dt ≲ 2`, `σ_max ≈ 2.4e3`). Picked from a coarse scan
-/// of `(k_p, k_d)` in `{50, 100, 150, 200, 300, 500} × {0.2, 0.5, 0.8, 1}`
-/// on humanoid38 at 1 ms (`k_p ≤ 100` is unstable for `k = 2`,
-/// `(500, 1)` gives `ρ ≈ 1.5` when sampled); it is not tuned further, and
-/// the loop is slow (`ρ ≈ 0.99982` for `k = 2`, `0.99909` for `k = 5`).
-pub const DEFAULT_JOINT_PD: (f64, f64) = (200.0, 0.8);
+/// The lecture's controller adds a desired-joint-trajectory term; here it
+/// is a joint PD toward `θ₀` filtered by `N`, so `u` is reproduced exactly.
+///
+/// Why per unit inertia: a sampled PD on a joint of effective inertia `I`
+/// is stable only for `k_d·dt/I < 2` (ZOH double integrator, Jury), and the
+/// joints of humanoid38 span `I = 4.2e-4` (wrist yaw) to `0.25 kg·m²` (hip
+/// roll). The former uniform `(200, 0.8)` put the wrist yaws at
+/// `k_d·dt/I ≈ 1.9`: the exact-ZOH check still passed (single joint
+/// `ρ ≈ 0.88`), but the simulator's plant (semi-implicit Euler, two 0.5 ms
+/// substeps per 1 ms hold) moves the same joint to `ρ ≈ 1.01`, and the
+/// wrists chattered at their ±20 N·m limit. Scaled by `I_j`, every joint
+/// has the same `k_d·dt/I = 2ζω·dt = 0.2` and `ω·dt = 0.1`, far from both
+/// edges, whatever the integrator.
+pub const DEFAULT_JOINT_PD: (f64, f64) = (1.0e4, 200.0);
+
+/// Effective inertia of each joint of the free body at `q0`,
+/// `I_j = 1/(M⁻¹)_{6+j,6+j}` (NU): the inertia a torque on joint `j` alone
+/// sees with the rest of the body (base included) free. Holding contacts
+/// only adds inertia, so this is the smallest a joint can have and bounds
+/// its sampled PD gains safely. (The constrained `1/(Φ₀)_jj` was tried
+/// first: the closed leg chain of double support gives hip and ankle roll
+/// `≈ 21.6 kg·m²`, so `k_p ≈ 2e5` there, and the robot fell in the
+/// simulator's first step.) Errors if `M(q0)` is not positive definite.
+pub fn joint_inertia(model: &Model, q0: &[f64]) -> Result<DVector<f64>, ReduceError> {
+    check_len("q0", q0, model.nq)?;
+    let nv = model.nv;
+    let nu = nv.saturating_sub(6);
+    let mut data = Data::<f64>::new(model);
+    let m = DMatrix::from_row_slice(nv, nv, crate::engine::crba::crba(model, &mut data, q0));
+    let minv = m
+        .cholesky()
+        .ok_or_else(|| ReduceError::InvalidArgument("M(q0) is not positive definite".into()))?
+        .inverse();
+    let mut out = DVector::zeros(nu);
+    for j in 0..nu {
+        let d = minv[(6 + j, 6 + j)];
+        if !(d > 0.0 && d.is_finite()) {
+            return Err(ReduceError::InvalidArgument(format!("(M⁻¹) of joint {j} is {d:e}: no effective inertia")));
+        }
+        out[j] = 1.0 / d;
+    }
+    Ok(out)
+}
 
 /// Options of [`design_reduced`].
 #[derive(Clone, Debug, PartialEq)]
@@ -84,9 +122,10 @@ pub struct ReducedLqrOptions {
     /// Diagonal of the torque weight `W` (dim NU, all `> 0`); empty for
     /// `W = I` (default).
     pub torque_weight: Vec<f64>,
-    /// Optional joint PD `(k_p, k_d)` (N·m/rad, N·m·s/rad) toward `θ₀` in
-    /// the null space of the input map; `None` for the pure reduced
-    /// controller. Default `Some((200, 0.8))`, see [`DEFAULT_JOINT_PD`].
+    /// Optional joint PD `(k_p, k_d)` toward `θ₀` in the null space of the
+    /// input map, per unit of effective joint inertia (s⁻², s⁻¹: joint `j`
+    /// gets `k_p·I_j`, `k_d·I_j` N·m/rad, N·m·s/rad); `None` for the pure
+    /// reduced controller. Default `Some((1e4, 200))`, see [`DEFAULT_JOINT_PD`].
     pub joint_pd: Option<(f64, f64)>,
     /// The `Ĝ` fit.
     pub stiffness: StiffnessOptions,
@@ -250,6 +289,12 @@ pub struct ReducedController {
     pub reduced_spectral_radius: Option<f64>,
     /// The torque map.
     pub torque_map: TorqueMap,
+    /// Effective joint inertias `I_j` ([`joint_inertia`], NU).
+    pub joint_inertia: DVector<f64>,
+    /// `N·diag(I_j)` (NU × NU): the null-space projector with the joint
+    /// PD's per-joint scale folded in, the constant the tick multiplies by
+    /// `k_p·Δθ_j + k_d·Δθ̇_j`.
+    pub null_scaled: DMatrix<f64>,
     /// `K_full` (NU × 2NV) on `x = [Δθ; Δθ̇]`: `τ = τ₀ − K_full·x`.
     pub k_full: DMatrix<f64>,
     /// `τ₀` (NU).
@@ -257,7 +302,7 @@ pub struct ReducedController {
 }
 
 impl ReducedController {
-    /// `τ = τ₀ − T·K̂·[ŪᵀΔθ; ŪᵀΔθ̇] − N·(k_p·Δθ_j + k_d·Δθ̇_j)` for a robot
+    /// `τ = τ₀ − T·K̂·[ŪᵀΔθ; ŪᵀΔθ̇] − N·diag(I)·(k_p·Δθ_j + k_d·Δθ̇_j)` for a robot
     /// state `(q, v)` (dims NQ, NV).
     pub fn torque(&self, q: &[f64], v: &[f64]) -> Result<DVector<f64>, ReduceError> {
         check_len("v", v, self.reduction.nv)?;
@@ -359,13 +404,15 @@ pub fn design_reduced_from(
     e.view_mut((k, nv), (k, nv))
         .copy_from(&red.u_bar.transpose());
     let mut k_full = &tm.t * &k_hat * e;
+    let inertia = joint_inertia(model, q0)?;
+    let null_scaled = &tm.null * DMatrix::from_diagonal(&inertia);
     if let Some((kp, kd)) = opts.joint_pd {
         let mut pd = DMatrix::zeros(nu, 2 * nv);
         for j in 0..nu {
             pd[(j, 6 + j)] = kp;
             pd[(j, nv + 6 + j)] = kd;
         }
-        k_full += &tm.null * pd;
+        k_full += &null_scaled * pd;
     }
     Ok(ReducedController {
         reduction: red,
@@ -377,6 +424,8 @@ pub fn design_reduced_from(
         closed_loop_max_real,
         reduced_spectral_radius,
         torque_map: tm,
+        joint_inertia: inertia,
+        null_scaled,
         k_full,
         tau0: DVector::from_column_slice(tau0),
     })
@@ -465,6 +514,7 @@ mod tests {
             xr.rows_mut(k, k).copy_from(&vr);
             let (kp, kd) = opts.joint_pd.unwrap();
             let pd = dth.rows(6, c.reduction.nu) * kp + v.rows(6, c.reduction.nu) * kd;
+            let pd = pd.component_mul(&c.joint_inertia);
             let expect = &c.tau0 - &c.torque_map.t * (&c.k_hat * xr) - &c.torque_map.null * pd;
             let got = c.torque(&q, v.as_slice()).unwrap();
             assert!((got - expect).amax() < 1e-9);
@@ -473,6 +523,15 @@ mod tests {
                 rho < 1.0,
                 "k = {k}: the reduced controller does not stabilize the full model (ρ = {rho})"
             );
+        }
+        // The joint term's scan (per unit inertia, k_p = ω², k_d = 2ζω):
+        // printed, so the default's margin can be read off.
+        for k in [2, 5] {
+            for (w, z) in [(30.0, 1.0), (50.0, 1.0), (100.0, 0.7), (100.0, 1.0), (200.0, 1.0)] {
+                let opts = ReducedLqrOptions { k, joint_pd: Some((w * w, 2.0 * z * w)), ..Default::default() };
+                let c = design_reduced_from(&model, &q0, &contacts, &tau0, &lin, &opts).unwrap();
+                println!("scan k = {k}, ω = {w}, ζ = {z}: ρ = {:.6}", c.full_spectral_radius(real, dt).unwrap());
+            }
         }
         // A non-uniform weight W: still Bᵤ·T = I, and T·u is the W-weighted
         // minimum: W·T·u ∈ range(Bᵤᵀ), i.e. N-orthogonal (NᵀW T u = 0).
