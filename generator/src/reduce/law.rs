@@ -126,4 +126,19 @@ mod tests {
             }
         }
     }
+
+    /// The emitted-equivalent tick in the nonlinear simulator, unpushed:
+    /// with the former uniform joint PD (200, 0.8) the wrist yaws
+    /// (I ≈ 4.2e-4 kg·m²) chattered at their ±20 N·m limit, ‖θ̇‖∞ ≈ 24
+    /// rad/s, so this run was NotRecovered; per-unit-inertia gains hold it.
+    #[test]
+    fn law_reduced_tick_holds_the_pose_in_the_simulator() {
+        use crate::sim::scenario::{scenario, tests::bench, Outcome};
+        for name in ["k2", "k5"] {
+            let b = bench(name, 5e-4);
+            let r = b.run(scenario("push-back").unwrap(), 0.0).unwrap();
+            println!("{name} unpushed: {:?}", r.outcome);
+            assert_eq!(r.outcome, Outcome::Recovered, "{name}");
+        }
+    }
 }
