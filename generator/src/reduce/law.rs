@@ -33,7 +33,7 @@ pub struct EngineReduced<T> {
     pub k_hat: Vec<T>,
     /// T (NU × k).
     pub t_map: Vec<T>,
-    /// N (NU × NU) or empty.
+    /// N·diag(I_j) (NU × NU, the joint PD's per-joint inertia folded in) or empty.
     pub null: Vec<T>,
     /// k_p.
     pub kp: T,
@@ -50,7 +50,7 @@ impl<T: Real> EngineReduced<T> {
     /// gain schedule, `joint_pd` as designed.
     pub fn new(model: &Model, c: &ReducedController, joint_pd: Option<(f64, f64)>, effort_limit: &[f64]) -> Self {
         let (kp, kd, null) = match joint_pd {
-            Some((kp, kd)) => (kp, kd, rows(&c.torque_map.null)),
+            Some((kp, kd)) => (kp, kd, rows(&c.null_scaled)),
             None => (0.0, 0.0, Vec::new()),
         };
         EngineReduced {
@@ -106,7 +106,7 @@ mod tests {
     fn law_reduced_tick_equals_the_folded_gain() {
         let (model, q0, contacts, tau0, lin) = setup();
         let _ = contacts.len();
-        for joint_pd in [None, Some((200.0, 0.8))] {
+        for joint_pd in [None, Some(crate::reduce::reduced_lqr::DEFAULT_JOINT_PD)] {
             let opts = ReducedLqrOptions { k: 5, joint_pd, ..Default::default() };
             let c = design_reduced_from(&model, &q0, &contacts, &tau0, &lin, &opts).unwrap();
             let e = EngineReduced::<f64>::new(&model, &c, joint_pd, &vec![0.0; model.nv - 6]);
@@ -124,6 +124,21 @@ mod tests {
             if joint_pd.is_none() {
                 assert!(e.gains().ops_per_tick() < (model.nv - 6) * 2 * model.nv / 2, "{}", e.gains().ops_per_tick());
             }
+        }
+    }
+
+    /// The emitted-equivalent tick in the nonlinear simulator, unpushed:
+    /// with the former uniform joint PD (200, 0.8) the wrist yaws
+    /// (I ≈ 4.2e-4 kg·m²) chattered at their ±20 N·m limit, ‖θ̇‖∞ ≈ 24
+    /// rad/s, so this run was NotRecovered; per-unit-inertia gains hold it.
+    #[test]
+    fn law_reduced_tick_holds_the_pose_in_the_simulator() {
+        use crate::sim::scenario::{scenario, tests::bench, Outcome};
+        for name in ["k2", "k5"] {
+            let b = bench(name, 5e-4);
+            let r = b.run(scenario("push-back").unwrap(), 0.0).unwrap();
+            println!("{name} unpushed: {:?}", r.outcome);
+            assert_eq!(r.outcome, Outcome::Recovered, "{name}");
         }
     }
 }
