@@ -150,8 +150,10 @@ pub struct ReducedSpec {
     /// Weight on the reduced inputs (default 1e-2).
     #[serde(default)]
     pub r: Option<f64>,
-    /// `[k_p, k_d]` of the joint-space term toward the nominal pose in the
-    /// torque map's null space (default `[200, 0.8]`; `[0, 0]`: none).
+    /// `[k_p, k_d]` per unit of joint inertia (`[ω², 2ζω]`) of the joint-space
+    /// term toward the nominal pose in the torque map's null space; joint j
+    /// gets `k_p·I_j`, `k_d·I_j` with I_j = 1/(M⁻¹(q₀))_jj (default `[1e4, 200]`:
+    /// ω = 100 rad/s, ζ = 1; `[0, 0]`: none).
     #[serde(default)]
     pub joint_pd: Option<[f64; 2]>,
 }
