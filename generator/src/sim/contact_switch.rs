@@ -26,7 +26,7 @@
 //! at the end the CoM within [`super::scenario::COM_TOL`] of nominal and
 //! ‖θ̇‖∞ < [`super::scenario::JOINT_RATE_TOL`].
 
-use super::feedforward::inverse_dynamics_feedforward;
+use super::feedforward::{distributed_feedforward, inverse_dynamics_feedforward};
 use super::integrator::{SimError, SimOptions};
 use crate::engine::Data;
 use super::reference::{com_of, min_jerk, path, placements, solve_pose, PoseFamily, Targets};
@@ -39,8 +39,18 @@ use serde::Serialize;
 
 /// Swing-foot lift (m).
 pub const LIFT_HEIGHT: f64 = 0.02;
-const SHIFT: f64 = 1.5;
-const T_LIFT: f64 = SETTLE + SHIFT;
+const SHIFT: f64 = 2.0;
+/// Hold at the end of the shift (double-support gains, the swing foot
+/// unloaded by the feed-forward) before the single-support gains take over.
+const HOLD: f64 = 0.3;
+const T_LIFT: f64 = SETTLE + SHIFT + HOLD;
+/// The swing foot's share of the weight below which the hand-over from the
+/// double- to the single-support gains starts (complete at share 0).
+const HANDOVER_SHARE: f64 = 0.0;
+/// The stance load point's inset as a fraction of the stance sole's extent.
+const INSET: f64 = 0.0;
+/// The swing foot's least share of the weight under the double-support law.
+const SWING_FLOOR: f64 = 0.08;
 const T_DOWN: f64 = T_LIFT + 1.5;
 const T_BACK: f64 = T_DOWN + 0.5;
 const T_END: f64 = T_BACK + SHIFT + 1.5;
@@ -110,6 +120,9 @@ pub struct ContactSwitch {
     pub lift: PoseFamily,
     /// Index of the swing foot in the double set's feet.
     pub swing: usize,
+    /// Where the stance foot's load point sits on the segment from its
+    /// origin to the swing origin ([`swing_share`]).
+    pub inset: f64,
 }
 
 impl ContactSwitch {
@@ -132,20 +145,50 @@ impl ContactSwitch {
             up.trans[2] += h;
             Targets { feet: vec![f0[0], (f0[1].0, up)], base_z: None, com_xy: Some([a[0], a[1]]), upright: true }
         })?;
-        let _ = com_of;
-        Ok(ContactSwitch { double: 0, single, shift, lift, swing: 1 })
+        // The stance sole's extent toward the swing sole: half of it is the
+        // inset of its load point (the CoM inside the stance sole by half its
+        // half-width when the swing foot is fully unloaded).
+        let (pa, pb) = (f0[0].1, f0[1].1.trans);
+        let d = [pb[0] - pa.trans[0], pb[1] - pa.trans[1]];
+        let l = d[0].hypot(d[1]);
+        if l <= 1e-6 {
+            return Err("contact-switch: the two soles coincide".into());
+        }
+        let ext = feet[0]
+            .corners
+            .iter()
+            .map(|k| {
+                let w = [0, 1].map(|i| pa.rot[i][0] * k[0] + pa.rot[i][1] * k[1] + pa.rot[i][2] * k[2]);
+                (w[0] * d[0] + w[1] * d[1]) / l
+            })
+            .fold(0.0f64, f64::max);
+        let inset = (INSET * ext / l).clamp(0.0, 0.5);
+        Ok(ContactSwitch { double: 0, single, shift, lift, swing: 1, inset })
     }
 
     /// The reference at `t` (`ws` a workspace for the feed-forward).
     pub fn reference(&self, model: &Model, c: &Controller, t: f64, ws: &mut Data<f64>) -> Result<RefState, String> {
-        let (cd, cs) = (&c.schedule.set_contacts[c.schedule.entries[self.double].set], &c.schedule.set_contacts[c.schedule.entries[self.single].set]);
+        let cd = &c.schedule.set_contacts[c.schedule.entries[self.double].set];
+        let cs = &c.schedule.set_contacts[c.schedule.entries[self.single].set];
+        let sw = self.swing;
+        let inset = self.inset;
         let mut blend = |s: f64, sd: f64| -> Result<RefState, String> {
             let (q, dq) = self.shift.at(model, s);
             let z = vec![0.0; model.nv];
-            let a = inverse_dynamics_feedforward(model, ws, &q, &z, &z, cd)?;
-            let b = inverse_dynamics_feedforward(model, ws, &q, &z, &z, cs)?;
-            let tau_ff = Some(a.iter().zip(&b).map(|(x, y)| (1.0 - s) * x + s * y).collect());
-            Ok(RefState { q, v: dq.iter().map(|x| x * sd).collect(), schedule: 0.0, gains: Gains::Fixed(self.double), tau_ff })
+            let share = swing_share(model, &q, cd, sw, inset).max(SWING_FLOOR);
+            let tau_ff = if share > 0.0 {
+                let shares: Vec<f64> = (0..cd.len()).map(|k| if k == sw { share } else { 1.0 - share }).collect();
+                distributed_feedforward(model, ws, &q, &z, &z, cd, &shares)?
+            } else {
+                inverse_dynamics_feedforward(model, ws, &q, &z, &z, cs)?
+            };
+            // Hand-over by the swing foot's load: the double-support gains
+            // while it carries more than HANDOVER_SHARE of the weight, the
+            // single-support ones once it carries none, blended between (a
+            // nearly unloaded foot rolls on its edge under the double-support
+            // law, which assumes it fixed).
+            let w = if share >= HANDOVER_SHARE { 0.0 } else { min_jerk(HANDOVER_SHARE - share, 0.0, HANDOVER_SHARE).0 };
+            Ok(RefState { q, v: dq.iter().map(|x| x * sd).collect(), schedule: w, gains: Gains::Blend(self.double, self.single), tau_ff: Some(tau_ff) })
         };
         if t < T_LIFT {
             let (s, sd) = min_jerk(t, SETTLE, SHIFT);
@@ -163,6 +206,51 @@ impl ContactSwitch {
     }
 }
 
+/// The swing foot's share of the weight at `q` by the lever rule between
+/// two load points: the swing sole's origin and the point at `inset` of the
+/// way from the stance sole's origin to it (inside the stance sole). The
+/// CoM's ground projection on that segment gives the share, clamped to
+/// [0, 1]. Over the shift it goes from about ½ to 0 while the CoM is still
+/// inside the stance sole, short of the single-support pose (CoM above the
+/// stance origin), so the swing foot unloads smoothly, is unloaded for the
+/// rest of the shift, and the CoPs stay near the sole origins instead of
+/// rolling to an edge.
+pub fn swing_share(model: &Model, q: &[f64], contacts: &[crate::engine::contact::Contact], swing: usize, inset: f64) -> f64 {
+    let frames: Vec<usize> = contacts.iter().map(|c| c.frame()).collect();
+    let p = placements(model, q, &frames);
+    let (a, b) = (p[1 - swing.min(1)].1.trans, p[swing].1.trans);
+    let c = com_of(model, q);
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let l2 = d[0] * d[0] + d[1] * d[1];
+    if l2 <= 0.0 {
+        return 0.5;
+    }
+    let lambda = ((c[0] - a[0]) * d[0] + (c[1] - a[1]) * d[1]) / l2;
+    ((lambda - inset) / (1.0 - inset)).clamp(0.0, 1.0)
+}
+
+/// Per foot: total normal force (N) and CoP in the sole frame (m; NaN
+/// when unloaded).
+fn foot_loads(sim: &super::integrator::Sim<'_>) -> Vec<(f64, [f64; 2])> {
+    sim.info
+        .forces
+        .iter()
+        .zip(&sim.feet)
+        .map(|(fs, foot)| {
+            let total: f64 = fs.iter().map(|f| f[2]).sum();
+            let mut cop = [f64::NAN; 2];
+            if total > 1e-9 {
+                cop = [0.0; 2];
+                for (f, k) in fs.iter().zip(&foot.corners) {
+                    cop[0] += f[2] * k[0] / total;
+                    cop[1] += f[2] * k[1] / total;
+                }
+            }
+            (total, cop)
+        })
+        .collect()
+}
+
 /// One switch run.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ContactSwitchReport {
@@ -178,6 +266,11 @@ pub struct ContactSwitchReport {
     pub final_com_error: f64,
     /// Final ‖θ̇‖∞ (rad/s).
     pub final_joint_rate: f64,
+    /// Swing foot's normal force at the hand-over to the single-support
+    /// gains (N).
+    pub handover_swing_force: f64,
+    /// The robot's weight (N).
+    pub weight: f64,
     /// Swing foot's final slide from where it started (m).
     pub touchdown_offset: f64,
     /// Simulated time (s).
@@ -199,6 +292,14 @@ pub fn run(model: &Model, c: &Controller, cs: &ContactSwitch, opts: SimOptions) 
     let mut data = crate::engine::Data::<f64>::new(model);
     let n = feet.len();
     let sw = cs.swing;
+    let mut handover = f64::NAN;
+    let weight = {
+        let mut d = Data::<f64>::new(model);
+        let _ = crate::engine::com::center_of_mass(model, &mut d, &e.q0);
+        d.mass * model.gravity[2].abs()
+    };
+    let trace = std::env::var_os("TAUFORGE_SWITCH_TRACE").is_some();
+    let mut tick = 0u64;
     let r = run_tracking(
         model,
         e.q0.clone(),
@@ -211,9 +312,24 @@ pub fn run(model: &Model, c: &Controller, cs: &ContactSwitch, opts: SimOptions) 
             let qr = cs.reference(model, c, sim.t, &mut ws2).map(|r| r.q).unwrap_or_else(|_| sim.q.clone());
             let cr = crate::engine::com::center_of_mass(model, &mut data, &qr);
             let c = sim.com();
-            peak = peak.max(((c[0] - cr[0]).powi(2) + (c[1] - cr[1]).powi(2) + (c[2] - cr[2]).powi(2)).sqrt());
+            let err = ((c[0] - cr[0]).powi(2) + (c[1] - cr[1]).powi(2) + (c[2] - cr[2]).powi(2)).sqrt();
+            peak = peak.max(err);
             let p = sim.frame(swing_frame).trans;
             lift = lift.max(p[2] - start[2]);
+            let loads = foot_loads(sim);
+            if handover.is_nan() && sim.t >= T_LIFT - 1e-9 {
+                handover = loads[sw].0;
+            }
+            tick += 1;
+            if trace && tick % 20 == 0 {
+                let mut line = format!("t {:.3} com_err {:+.4} {:+.4} {:+.4}", sim.t, c[0] - cr[0], c[1] - cr[1], c[2] - cr[2]);
+                for (i, (f, cop)) in loads.iter().enumerate() {
+                    let s = sim.info.soles[i].trans;
+                    let s0 = placements(model, &e.q0, &[sim.feet[i].frame])[0].1.trans;
+                    line += &format!(" | foot{i} fz {f:7.1} cop ({:+.3},{:+.3}) slide {:.2}mm", cop[0], cop[1], 1e3 * ((s[0] - s0[0]).hypot(s[1] - s0[1])));
+                }
+                eprintln!("{line}");
+            }
         },
     )?;
     let mut sim = r.sim;
@@ -229,6 +345,8 @@ pub fn run(model: &Model, c: &Controller, cs: &ContactSwitch, opts: SimOptions) 
         peak_com_error: peak,
         final_com_error,
         final_joint_rate,
+        handover_swing_force: handover,
+        weight,
         touchdown_offset: ((p[0] - start[0]).powi(2) + (p[1] - start[1]).powi(2)).sqrt(),
         sim_time: sim.t,
         wall_time: r.wall_time,
@@ -273,9 +391,10 @@ mod tests {
 
     /// lower_body16 has its own left-support set; humanoid38 gets one.
     /// Both switch double → single (swing foot up) → double. Ignored: it
-    /// does not complete yet (measured: lower_body16's right sole rolls on
-    /// its edge for > 20 ms at 1.45 s, 0.95 s into the weight shift;
-    /// humanoid38 slides a sole at 0.87 s).
+    /// does not complete yet. Measured with the force-distributed weight
+    /// shift: the swing foot, down to 5 % of the weight, pivots on its toe
+    /// corner and slides 1 cm (lower_body16 at 2.42 s) or the robot goes
+    /// unstable as it rolls (humanoid38 at 2.05 s), before the hand-over.
     #[test]
     #[ignore]
     fn contact_switch_double_single_double() {

@@ -13,6 +13,20 @@
 //!
 //! The reference family keeps the feet fixed, so a_ref is consistent with
 //! J_c a + J̇_c v = 0 to the family's discretization.
+//!
+//! [`distributed_feedforward`] fixes the internal forces differently: by a
+//! prescribed share of the weight per contact (the weight shift of the
+//! contact switch, which must unload one foot smoothly; the minimum-‖τ‖
+//! forces keep both feet loaded and put their CoPs wherever the joints
+//! are cheapest). It is the contact forces closest to the prescribed ones,
+//!
+//! min Σ_k ‖W_k (f_k − f_k,des)‖²  s.t.  J_bᵀ f = (M a + h)_b,
+//!
+//! f_k,des = σ_k·(m g ẑ, 0) in the contact's axes (the CoP at the sole's
+//! origin, no tangential force), W_k² = diag(1, 1, 1, 1/L², 1/L², 1/L²)/σ_k,
+//! by its KKT system
+//! [W² J_b; J_bᵀ 0]·[f; λ] = [W² f_des; (M a + h)_b], then
+//! τ = (M a + h)_j − J_jᵀ f.
 
 use crate::engine::contact::{contact_jacobian, Contact};
 use crate::engine::crba::crba;
@@ -48,6 +62,73 @@ pub fn inverse_dynamics_feedforward(model: &Model, data: &mut Data<f64>, q: &[f6
     let x = kkt.lu().solve(&rhs).ok_or("feed-forward: singular KKT system (contacts cannot carry the base)")?;
     let f = x.rows(0, rows).clone_owned();
     let tau = bj - jj.transpose() * f;
+    if tau.iter().all(|t| t.is_finite()) {
+        Ok(tau.iter().copied().collect())
+    } else {
+        Err("feed-forward: non-finite torque".into())
+    }
+}
+
+/// Weight on a contact moment relative to a force in the distributed
+/// problem: 1/L² with L = 0.1 m, so a moment moving the CoP by L costs as
+/// much as the whole normal force (the solution prefers changing the
+/// tangential forces and the split over moving the CoPs off the sole origins).
+const MOMENT_WEIGHT2: f64 = 100.0;
+
+/// τ (NU) realizing (q, v, a) with `contacts` held and contact k carrying
+/// about `share[k]` of the weight, CoP at its origin (module doc).
+pub fn distributed_feedforward(model: &Model, data: &mut Data<f64>, q: &[f64], v: &[f64], a: &[f64], contacts: &[Contact], share: &[f64]) -> Result<Vec<f64>, String> {
+    if share.len() != contacts.len() {
+        return Err(format!("feed-forward: {} shares for {} contacts", share.len(), contacts.len()));
+    }
+    let nv = model.nv;
+    let nu = nv - 6;
+    let m = DMatrix::from_row_slice(nv, nv, crba(model, data, q));
+    let h = DVector::from_column_slice(nonlinear_effects(model, data, q, v));
+    let b = m * DVector::from_column_slice(a) + h;
+    let _ = crate::engine::com::center_of_mass(model, data, q);
+    let mg = data.mass * model.gravity[2].abs();
+    let (mut jf, mut drift) = (Vec::new(), Vec::new());
+    contact_jacobian(model, data, q, v, contacts, &mut jf, &mut drift);
+    let rows = drift.len();
+    let jc = DMatrix::from_row_slice(rows, nv, &jf);
+    let jb = jc.columns(0, 6).clone_owned();
+    let jj = jc.columns(6, nu).clone_owned();
+    let frames: Vec<usize> = contacts.iter().map(|c| c.frame()).collect();
+    let pl = super::reference::placements(model, q, &frames);
+    let (mut w2, mut fdes) = (DVector::<f64>::zeros(rows), DVector::<f64>::zeros(rows));
+    let mut r = 0;
+    for (k, c) in contacts.iter().enumerate() {
+        let rot = pl[k].1.rot;
+        let up = match c {
+            // Local axes: Rᵀ ẑ is R's third row.
+            Contact::Flat6D { .. } => [rot[2][0], rot[2][1], rot[2][2]],
+            Contact::Point3D { .. } => [0.0, 0.0, 1.0],
+        };
+        // A contact's deviation costs more the less it is meant to carry
+        // (1/share): the unloading foot's wrench goes to zero with its
+        // share, continuously into the single-contact solution.
+        let wk = 1.0 / share[k].max(1e-3);
+        for i in 0..3 {
+            fdes[r + i] = share[k] * mg * up[i];
+            w2[r + i] = wk;
+        }
+        for i in 3..c.dim() {
+            w2[r + i] = wk * MOMENT_WEIGHT2;
+        }
+        r += c.dim();
+    }
+    let n = rows + 6;
+    let mut kkt = DMatrix::<f64>::zeros(n, n);
+    kkt.view_mut((0, 0), (rows, rows)).copy_from(&DMatrix::from_diagonal(&w2));
+    kkt.view_mut((0, rows), (rows, 6)).copy_from(&jb);
+    kkt.view_mut((rows, 0), (6, rows)).copy_from(&jb.transpose());
+    let mut rhs = DVector::<f64>::zeros(n);
+    rhs.rows_mut(0, rows).copy_from(&w2.component_mul(&fdes));
+    rhs.rows_mut(rows, 6).copy_from(&b.rows(0, 6));
+    let x = kkt.lu().solve(&rhs).ok_or("feed-forward: singular KKT system (contacts cannot carry the base)")?;
+    let f = x.rows(0, rows).clone_owned();
+    let tau = b.rows(6, nu) - jj.transpose() * f;
     if tau.iter().all(|t| t.is_finite()) {
         Ok(tau.iter().copied().collect())
     } else {

@@ -6,9 +6,9 @@
 //! [`RECOVERY_WINDOW`] after the push ends.
 //!
 //! **Fall** (any of, checked every step):
-//! - the CoP of a loaded foot (normal load > 2 % of the weight) sits within
-//!   [`COP_EDGE`] of its sole edge for more than [`EDGE_TIME`] (the foot is
-//!   rolling about the edge);
+//! - the CoP of a loaded foot (normal load > [`LOADED_FRACTION`] of the
+//!   weight) sits within [`COP_EDGE`] of its sole edge for more than
+//!   [`EDGE_TIME`] (the foot is rolling about the edge);
 //! - a sole origin lifts or slides more than [`FOOT_MOTION`] from where it
 //!   started;
 //! - the base tilts more than [`MAX_TILT`].
@@ -29,6 +29,17 @@ use serde::Serialize;
 pub const SETTLE: f64 = 0.5;
 /// Window after the push in which the robot must recover (s).
 pub const RECOVERY_WINDOW: f64 = 3.0;
+/// A foot's CoP is checked against its edge only when it carries more than
+/// this fraction of the weight. The edge rule detects the robot tipping
+/// about a sole edge, which needs that sole to carry the robot; a foot
+/// carrying a few percent of it is not what the robot stands on, and its
+/// CoP is ill-conditioned: on lower_body16's unloading foot (27 N, 5 % of
+/// the weight) an ankle moment of about 1 N·m puts it on the edge (measured
+/// in the contact switch). Such a foot's motion is still watched by the
+/// lift/slide rule ([`FOOT_MOTION`]), and a foot carrying more than 10 % is
+/// checked as before (the 2 % used before this also exempted only the
+/// unloaded foot, but not one a few newtons above it).
+pub const LOADED_FRACTION: f64 = 0.1;
 /// CoP margin counted as "on the edge" (m).
 pub const COP_EDGE: f64 = 1e-3;
 /// Longest time the CoP may sit on an edge (s).
@@ -299,7 +310,7 @@ impl FallDetector {
             }
             let fs = &sim.info.forces[fi];
             let total: f64 = fs.iter().map(|f| f[2]).sum();
-            let on_edge = if total > 0.02 * self.weight {
+            let on_edge = if total > LOADED_FRACTION * self.weight {
                 let corners = &sim.feet[fi].corners;
                 let mut cop = [0.0, 0.0];
                 for (f, c) in fs.iter().zip(corners) {
