@@ -11,16 +11,34 @@
 //! the base upright (free in height) and the CoM above the anchor sole's origin,
 //! re-designed by the same LQR design as the config's other poses.
 //!
-//! **Timeline** (s): settle to 0.5; weight shift 0.5–2.0 (reference from
+//! **Timeline** (s): settle to 0.5; weight shift 0.5–2.5 (reference from
 //! the double pose to the single-support IK pose, both feet held, under the
-//! double-support gains with the feed-forward (1 − w)·τ_double + w·τ_single,
-//! the static inverse dynamics of the reference pose with both feet and
-//! with the stance foot alone, w the minimum-jerk progress: the swing foot
-//! is unloaded before its controller lets go of it); at 2.0 the
-//! single-support entry takes over;
-//! swing foot up [`LIFT_HEIGHT`] 2.0–2.5, held to 3.5, down to 4.0 (single
-//! law, reference: the IK pose with the swing sole raised, the CoM kept
-//! above the stance sole, the base upright); shift back 4.0–5.5; hold to 7.0.
+//! double-support gains); hold at the single-support pose to 2.8; at 2.8
+//! the single-support entry takes over; swing foot up [`LIFT_HEIGHT`]
+//! 2.8–3.3, held to 4.3, down to 4.8 (single law, reference: the IK pose
+//! with the swing sole raised, the CoM kept above the stance sole, the base
+//! upright); shift back 4.8–6.8; hold to 8.3.
+//!
+//! **Feed-forward of the shift** ([`super::feedforward::distributed_feedforward`]):
+//! the static inverse dynamics of the reference pose with both feet, the
+//! contact forces closest to a prescribed split, the swing foot's share of
+//! the weight by the lever rule ([`swing_share`]: ½ → 0 as the CoM moves
+//! above the stance sole), floored at [`SWING_FLOOR`] under the
+//! double-support law. It replaces the minimum-‖τ‖ blend of the two
+//! entries' inverse dynamics, with which humanoid38 slid a sole 0.37 s into
+//! the shift and lower_body16 and talos_reduced rolled the unloading sole's
+//! CoP onto its edge (measured).
+//!
+//! **Measured, not solved yet:** the shift now runs 1.5–1.9 s on the three
+//! robots without a slide, but as the swing foot unloads to ~5 % of the
+//! weight its CoP goes to the inner/toe corner (an ankle moment of a few
+//! N·m that does not scale with its load) and the foot pivots and slides
+//! (lower_body16, 2.42 s) or the law goes unstable as it rolls (humanoid38
+//! 2.05 s, talos_reduced 1.99 s), before the hand-over. Handing the gains
+//! over by the swing load ([`HANDOVER_SHARE`] > 0, blend of the two
+//! entries) and an inset stance load point ([`INSET`] > 0, the swing foot
+//! unloaded with the CoM still inside the stance sole) were tried and fell
+//! earlier (humanoid38 1.61 s, the swing sole sliding under the single law).
 //!
 //! **Completed:** no fall (the swing foot exempt from 2.0 s to 4.05 s) and
 //! at the end the CoM within [`super::scenario::COM_TOL`] of nominal and
@@ -45,11 +63,14 @@ const SHIFT: f64 = 2.0;
 const HOLD: f64 = 0.3;
 const T_LIFT: f64 = SETTLE + SHIFT + HOLD;
 /// The swing foot's share of the weight below which the hand-over from the
-/// double- to the single-support gains starts (complete at share 0).
+/// double- to the single-support gains starts (complete at share 0); 0: no
+/// blend, the hand-over at the lift (0.10 measured worse, module doc).
 const HANDOVER_SHARE: f64 = 0.0;
-/// The stance load point's inset as a fraction of the stance sole's extent.
+/// The stance load point's inset as a fraction of the stance sole's extent
+/// toward the swing sole (0.5 measured worse, module doc).
 const INSET: f64 = 0.0;
-/// The swing foot's least share of the weight under the double-support law.
+/// The swing foot's least share of the weight under the double-support law
+/// (0.15 measured: the same falls, lower_body16's at 2.55 s).
 const SWING_FLOOR: f64 = 0.08;
 const T_DOWN: f64 = T_LIFT + 1.5;
 const T_BACK: f64 = T_DOWN + 0.5;

@@ -169,4 +169,32 @@ mod tests {
         let d = t.iter().zip(&t0).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);
         assert!(d > 1e-3, "the dynamics changed nothing");
     }
+
+    /// The distributed split: with the CoM above one sole's origin and the
+    /// whole weight on it, it is that sole's own (unique) inverse dynamics,
+    /// the other foot unloaded; an even split at the double pose differs
+    /// from it.
+    #[test]
+    fn feedforward_distributed_unloads_the_other_foot() {
+        use crate::sim::contact_switch::{single_support_config, single_support_pose};
+        let path = format!("{}/../examples/humanoid38.toml", env!("CARGO_MANIFEST_DIR"));
+        let cfg = crate::config::Config::from_toml_file(std::path::Path::new(&path)).unwrap();
+        let model = cfg.load_model().unwrap();
+        let c = cfg.design_controller(&model).unwrap().unwrap();
+        let c2 = single_support_config(&cfg, &model, &c).unwrap().map(|g| g.design_controller(&model).unwrap().unwrap()).unwrap_or(c);
+        let e = &c2.schedule.entries[0];
+        let both = &c2.schedule.set_contacts[e.set];
+        let q1 = single_support_pose(&model, &c2).unwrap();
+        let mut data = Data::<f64>::new(&model);
+        let z = vec![0.0; model.nv];
+        let d = distributed_feedforward(&model, &mut data, &q1, &z, &z, both, &[1.0, 0.0]).unwrap();
+        let one = inverse_dynamics_feedforward(&model, &mut data, &q1, &z, &z, &both[..1]).unwrap();
+        let err = d.iter().zip(&one).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);
+        let big = one.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        assert!(err < 1e-3 * big, "{err:e} of {big}");
+        let even = distributed_feedforward(&model, &mut data, &q1, &z, &z, both, &[0.5, 0.5]).unwrap();
+        let diff = even.iter().zip(&one).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);
+        assert!(diff > 1.0, "the split changed nothing: {diff}");
+        assert!(distributed_feedforward(&model, &mut data, &q1, &z, &z, both, &[1.0]).is_err());
+    }
 }
