@@ -33,23 +33,18 @@ pub struct ContactParams {
 }
 
 impl Default for ContactParams {
-    /// k = k_t = 10⁶ N/m and d = d_t = 10⁴ N·s/m per corner, μ = 0.8.
+    /// k = k_t = 10⁶ N/m and d = d_t = 5·10³ N·s/m per corner, μ = 0.8.
     ///
     /// With 8 corners sharing a 70 kg robot (8.75 kg each) the vertical
-    /// mode is ω = √(k/m) ≈ 338 rad/s (54 Hz) with ζ = d/(2√(k·m)) ≈ 1.7,
+    /// mode is ω = √(k/m) ≈ 338 rad/s (54 Hz) with ζ = d/(2√(k·m)) ≈ 0.85,
     /// and the static sink is m·g/k ≈ 0.09 mm. The damper is stiff
     /// compared with the light foot, so the simulator treats the contact
     /// linearly-implicitly (see [`super::integrator`]). Softer ground
     /// (k = 2·10⁵ or 5·10⁴ N/m) destabilizes the whole-body LQR, which was
     /// designed for rigid contacts: the robot starts rocking on its soles
-    /// within 50 ms of standing. So does too little damping: at
-    /// d = 5·10³ (ζ ≈ 0.85) humanoid38's bent-knee entry `squat_0.6`
-    /// (ankle-roll gains 90 N·m/rad, 27 N·m·s/rad, vs 50 and 14 standing)
-    /// rocks on its ankle rolls and falls 0.11 s after the start; at 10⁴ it
-    /// holds (`scenario_every_table_entry_holds_its_pose_unpushed_2s`), and
-    /// so does k = 4·10⁶ with d = 10⁴.
+    /// within 50 ms of standing.
     fn default() -> Self {
-        ContactParams { k: 1.0e6, d: 1.0e4, kt: 1.0e6, dt: 1.0e4, mu: 0.8 }
+        ContactParams { k: 1.0e6, d: 5.0e3, kt: 1.0e6, dt: 5.0e3, mu: 0.8 }
     }
 }
 

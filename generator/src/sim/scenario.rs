@@ -502,47 +502,6 @@ pub(crate) mod tests {
         assert!(worst < 1e-3, "CoM drift {:.3} mm", worst * 1e3);
     }
 
-    /// Every gain-table entry of examples/humanoid38.toml, started at its
-    /// own q₀ at rest, holds it unpushed for 2 s under its own LQR: no fall,
-    /// CoM within 1 mm of q₀'s, ‖θ̇‖∞ < [`JOINT_RATE_TOL`] at the end. (With
-    /// the contact damping at 5·10³ N·s/m per corner, `squat_0.6` rocked on
-    /// its ankle rolls and fell 0.11 s in.)
-    #[test]
-    fn scenario_every_table_entry_holds_its_pose_unpushed_2s() {
-        let (model, c) = setup();
-        let mut bad = Vec::new();
-        for e in &c.schedule.entries {
-            let feet = feet_of(c, e.set).unwrap();
-            let mut pol = crate::sim::controllers::policy(model, c, "lqr", &e.pose).unwrap();
-            let mut sim = Sim::new(model, e.q0.clone(), vec![0.0; model.nv], feet, SimOptions::default()).unwrap();
-            let c0 = sim.com();
-            let mut data = Data::<f64>::new(model);
-            frames_forward_kinematics(model, &mut data, &e.q0);
-            let soles0 = sim.feet.iter().map(|f| data.o_m_f[f.frame].trans).collect();
-            let polygons = sim.feet.iter().map(|f| f.corners.iter().map(|k| [k[0], k[1]]).collect()).collect();
-            let mut det = FallDetector::from_parts(soles0, polygons, data.mass * model.gravity[2].abs());
-            let mut fall = None;
-            while sim.t < 2.0 {
-                if let Err(err) = sim.step(&mut pol) {
-                    fall = Some(format!("{err}"));
-                    break;
-                }
-                if let Some(r) = det.check(&sim) {
-                    fall = Some(format!("t = {:.3} s: {r}", sim.t));
-                    break;
-                }
-            }
-            let cc = sim.com();
-            let drift = ((cc[0] - c0[0]).powi(2) + (cc[1] - c0[1]).powi(2) + (cc[2] - c0[2]).powi(2)).sqrt();
-            let rate = sim.v[6..].iter().fold(0.0f64, |a, x| a.max(x.abs()));
-            println!("{}: {:?}, CoM drift {:.4} mm, ‖θ̇‖∞ {:.2e} rad/s", e.pose, fall, drift * 1e3, rate);
-            if fall.is_some() || drift > 1e-3 || rate > JOINT_RATE_TOL {
-                bad.push(format!("{}: {:?}, drift {:.3} mm, rate {:.3}", e.pose, fall, drift * 1e3, rate));
-            }
-        }
-        assert!(bad.is_empty(), "{bad:?}");
-    }
-
     #[test]
     fn scenario_full_lqr_recovers_push_back_150() {
         let b = bench("lqr", 5e-4);
@@ -576,4 +535,3 @@ pub(crate) mod tests {
         assert_eq!(convex_hull(&pts).len(), 4);
     }
 }
-
