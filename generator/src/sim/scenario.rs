@@ -502,6 +502,57 @@ pub(crate) mod tests {
         assert!(worst < 1e-3, "CoM drift {:.3} mm", worst * 1e3);
     }
 
+    /// Every gain-table entry of examples/humanoid38.toml, started at its
+    /// own q₀ at rest, holds it unpushed for 2 s under its own LQR: no fall,
+    /// CoM within 1 mm of q₀'s, ‖θ̇‖∞ < [`JOINT_RATE_TOL`] at the end.
+    ///
+    /// Known failure, not fixed: `squat_0.6` falls 0.12 s in (r_sole slides
+    /// 10 mm), its static equilibrium fine (CoP −36 mm in each sole, every
+    /// corner loaded, τ₀ ≤ 32 N·m); an ankle-roll oscillation against the
+    /// compliant sole grows from 0.07 s (ankle-roll gains 90 N·m/rad and
+    /// 27 N·m·s/rad vs 50 and 14 standing). Not joint limits (falls with
+    /// them off), not dt (0.25 ms falls), not 1 kHz sampling (2 kHz falls
+    /// later). It holds with contact damping 10⁴ (or k = 4·10⁶, d = 10⁴)
+    /// per corner, but 7.5·10³ and 10⁴ make
+    /// `pose_change_humanoid38_stand_to_squat` (ID feed-forward) fall, so
+    /// the default stays 5·10³ until the design accounts for the contact.
+    #[ignore = "squat_0.6 falls while settling; see the doc comment"]
+    #[test]
+    fn scenario_every_table_entry_holds_its_pose_unpushed_2s() {
+        let (model, c) = setup();
+        let mut bad = Vec::new();
+        for e in &c.schedule.entries {
+            let feet = feet_of(c, e.set).unwrap();
+            let mut pol = crate::sim::controllers::policy(model, c, "lqr", &e.pose).unwrap();
+            let mut sim = Sim::new(model, e.q0.clone(), vec![0.0; model.nv], feet, SimOptions::default()).unwrap();
+            let c0 = sim.com();
+            let mut data = Data::<f64>::new(model);
+            frames_forward_kinematics(model, &mut data, &e.q0);
+            let soles0 = sim.feet.iter().map(|f| data.o_m_f[f.frame].trans).collect();
+            let polygons = sim.feet.iter().map(|f| f.corners.iter().map(|k| [k[0], k[1]]).collect()).collect();
+            let mut det = FallDetector::from_parts(soles0, polygons, data.mass * model.gravity[2].abs());
+            let mut fall = None;
+            while sim.t < 2.0 {
+                if let Err(err) = sim.step(&mut pol) {
+                    fall = Some(format!("{err}"));
+                    break;
+                }
+                if let Some(r) = det.check(&sim) {
+                    fall = Some(format!("t = {:.3} s: {r}", sim.t));
+                    break;
+                }
+            }
+            let cc = sim.com();
+            let drift = ((cc[0] - c0[0]).powi(2) + (cc[1] - c0[1]).powi(2) + (cc[2] - c0[2]).powi(2)).sqrt();
+            let rate = sim.v[6..].iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            println!("{}: {:?}, CoM drift {:.4} mm, ‖θ̇‖∞ {:.2e} rad/s", e.pose, fall, drift * 1e3, rate);
+            if fall.is_some() || drift > 1e-3 || rate > JOINT_RATE_TOL {
+                bad.push(format!("{}: {:?}, drift {:.3} mm, rate {:.3}", e.pose, fall, drift * 1e3, rate));
+            }
+        }
+        assert!(bad.is_empty(), "{bad:?}");
+    }
+
     #[test]
     fn scenario_full_lqr_recovers_push_back_150() {
         let b = bench("lqr", 5e-4);
