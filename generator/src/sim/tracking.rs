@@ -173,3 +173,59 @@ pub fn run_tracking<'m>(
     }
     Ok(TrackRun { fall, sim, wall_time: t_wall.elapsed().as_secs_f64() })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::scenario::tests::setup;
+
+    /// At q_ref = q₀, v_ref = 0 and a fixed entry the tracking law is the
+    /// table's own tick (`EngineController::step`, bit-identical to the
+    /// emitted `step`): the same torques bit for bit, on perturbed states
+    /// around every entry. A blend with weight 0 is the first entry, and a
+    /// moving reference changes the torque (the reference is used at all).
+    #[test]
+    fn tracking_constant_reference_is_the_table_tick() {
+        let (model, c) = setup();
+        let s = &c.schedule;
+        let table = EngineController::<f64>::new(model, s);
+        for (k, e) in s.entries.iter().enumerate() {
+            let q0 = e.q0.clone();
+            let nv = model.nv;
+            let fixed = RefState { q: q0.clone(), v: vec![0.0; nv], schedule: 0.0, gains: Gains::Fixed(k), tau_ff: None };
+            let r = fixed.clone();
+            let mut tr = Tracking::new(model, s, 0.0, 1e-3, Box::new(move |_| Ok(r.clone())));
+            let mut q = q0.clone();
+            for (i, x) in q.iter_mut().enumerate().skip(7) {
+                *x += 1e-3 * ((i * 7 + k) as f64).sin();
+            }
+            let v: Vec<f64> = (0..nv).map(|i| 1e-2 * ((i + 3 * k) as f64).cos()).collect();
+            let (mut a, mut b) = (vec![0.0; nv - 6], vec![0.0; nv - 6]);
+            tr.tau(&q, &v, &mut a).unwrap();
+            let st = table.step(s.entries[k].set as u16, e.schedule, &q, &v, &mut b).unwrap();
+            assert!(matches!(st, tauforge_runtime::control::Status::Ok | tauforge_runtime::control::Status::Saturated), "{st:?}");
+            for (j, (x, y)) in a.iter().zip(&b).enumerate() {
+                assert_eq!(x.to_bits(), y.to_bits(), "entry {k} ({}), τ[{j}]: {x} vs {y}", e.pose);
+            }
+            // Blend at w = 0 is its first entry.
+            let r0 = RefState { gains: Gains::Blend(k, (k + 1) % s.entries.len()), ..fixed.clone() };
+            let mut tb = Tracking::new(model, s, 0.0, 1e-3, Box::new(move |_| Ok(r0.clone())));
+            let mut c0 = vec![0.0; nv - 6];
+            tb.tau(&q, &v, &mut c0).unwrap();
+            assert_eq!(c0, a);
+            // A reference velocity enters as v − v_ref.
+            let rv = RefState { v: vec![0.1; nv], ..fixed.clone() };
+            let mut tv = Tracking::new(model, s, 0.0, 1e-3, Box::new(move |_| Ok(rv.clone())));
+            let mut d = vec![0.0; nv - 6];
+            tv.tau(&q, &v, &mut d).unwrap();
+            assert_ne!(d, a, "v_ref ignored");
+            // And q_ref replaces q₀.
+            let mut qr = q0.clone();
+            qr[7] += 1e-2;
+            let rq = RefState { q: qr, ..fixed.clone() };
+            let mut tq = Tracking::new(model, s, 0.0, 1e-3, Box::new(move |_| Ok(rq.clone())));
+            tq.tau(&q, &v, &mut d).unwrap();
+            assert_ne!(d, a, "q_ref ignored");
+        }
+    }
+}
