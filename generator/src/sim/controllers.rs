@@ -163,3 +163,43 @@ pub fn policy<'m>(model: &'m Model, c: &Controller, name: &str, pose: &str) -> R
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::scenario::tests::setup;
+
+    /// Every name [`names`] and [`qp_names`] list resolves at the standing
+    /// pose; the PD baseline is exactly the diagonal of the LQR gain's joint
+    /// columns; `lqr` at the nominal state gives τ₀; unknown names and poses
+    /// are errors that say what exists.
+    #[test]
+    fn controllers_names_resolve_and_errors_list_the_choices() {
+        let (model, c) = setup();
+        let e = &c.schedule.entries[0];
+        for n in names(c).iter().chain(&qp_names(c)) {
+            assert!(policy(model, c, n, &e.pose).is_ok(), "{n}");
+        }
+        let nv = model.nv;
+        match policy(model, c, "pd", &e.pose).unwrap() {
+            SimPolicy::Pd { kp, kd, .. } => {
+                assert_eq!(kp.len(), nv - 6);
+                for i in 0..nv - 6 {
+                    assert_eq!(kp[i], e.k[(i, 6 + i)]);
+                    assert_eq!(kd[i], e.k[(i, nv + 6 + i)]);
+                }
+            }
+            _ => panic!("pd is not the PD baseline"),
+        }
+        let mut p = policy(model, c, "lqr", &e.pose).unwrap();
+        let mut tau = vec![0.0; nv - 6];
+        p.tau(&e.q0, &vec![0.0; nv], &mut tau).unwrap();
+        for (t, t0) in tau.iter().zip(&e.tau0) {
+            assert_eq!(t.to_bits(), t0.to_bits());
+        }
+        let err = policy(model, c, "nope", &e.pose).err().unwrap();
+        assert!(err.contains("\"nope\"") && err.contains("lqr") && err.contains("k5-qp"), "{err}");
+        let err = policy(model, c, "lqr", "nowhere").err().unwrap();
+        assert!(err.contains("\"nowhere\""), "{err}");
+    }
+}
