@@ -148,7 +148,7 @@ pub fn run(model: &Model, c: &Controller, pc: &PoseChange, opts: SimOptions, id:
         peak = peak.max(((c[0] - cr[0]).powi(2) + (c[1] - cr[1]).powi(2) + (c[2] - cr[2]).powi(2)).sqrt());
     })?;
     let mut sim = r.sim;
-    let q1 = pc.path.q.last().expect("path has points");
+    let q1 = pc.path.q.last().ok_or_else(|| SimError::Setup(format!("pose change to \"{}\": empty reference path", pc.target)))?;
     let c1 = com_of(model, q1);
     let c = sim.com();
     let final_com_error = ((c[0] - c1[0]).powi(2) + (c[1] - c1[1]).powi(2) + (c[2] - c1[2]).powi(2)).sqrt();
