@@ -119,12 +119,7 @@ pub struct TrueRobot {
 pub fn true_robot(cad: &Model, seed: u64, max_shift: f64) -> TrueRobot {
     let mut joint_offsets = vec![0.0; cad.nq.saturating_sub(7)];
     for iq in leg_joints(cad) {
-        let name = &cad
-            .bodies
-            .iter()
-            .find(|b| b.idx_q == iq && b.kind != JointKind::FreeFlyer)
-            .map(|b| b.joint_name.clone())
-            .unwrap_or_default();
+        let name = &joint_body(cad, iq).map(|b| b.joint_name.clone()).unwrap_or_default();
         let mut g = SplitMix::new(seed ^ fnv(name) ^ 0x0FF5_E7);
         let mag = g.uniform(1.0, 3.0).to_radians();
         joint_offsets[iq - 7] = if g.uniform(0.0, 1.0) < 0.5 { -mag } else { mag };
@@ -236,6 +231,11 @@ pub fn soles(model: &Model) -> Result<Vec<Contact>, IdentifyError> {
         .collect()
 }
 
+/// The body whose (non-free-flyer) joint has configuration index `iq`.
+fn joint_body(model: &Model, iq: usize) -> Option<&crate::model::Body> {
+    model.bodies.iter().find(|b| b.idx_q == iq && b.kind != JointKind::FreeFlyer)
+}
+
 fn joint_q(model: &Model, name: &str) -> Result<usize, IdentifyError> {
     model
         .bodies
@@ -285,14 +285,7 @@ pub fn held_feet_trajectory(
     .collect::<Result<_, _>>()?;
     let right_v: Vec<usize> = right
         .iter()
-        .map(|&iq| {
-            model
-                .bodies
-                .iter()
-                .find(|b| b.idx_q == iq && b.kind != JointKind::FreeFlyer)
-                .map(|b| b.idx_v)
-                .unwrap_or(0)
-        })
+        .map(|&iq| joint_body(model, iq).map(|b| b.idx_v).unwrap_or(0))
         .collect();
     let left: Vec<usize> = [
         "hip_yaw",
@@ -737,14 +730,7 @@ pub fn calibration_poses(
     }
     let legs_v: Vec<usize> = legs_q
         .iter()
-        .map(|&iq| {
-            model
-                .bodies
-                .iter()
-                .find(|b| b.idx_q == iq && b.kind != JointKind::FreeFlyer)
-                .map(|b| b.idx_v)
-                .unwrap_or(0)
-        })
+        .map(|&iq| joint_body(model, iq).map(|b| b.idx_v).unwrap_or(0))
         .collect();
     let mut q0 = model.neutral();
     for side in ["l", "r"] {
@@ -853,11 +839,7 @@ pub fn calibration_poses(
         }
         let margin = 5f64.to_radians();
         let inside = legs_q.iter().all(|&iq| {
-            let b = model
-                .bodies
-                .iter()
-                .find(|b| b.idx_q == iq && b.kind != JointKind::FreeFlyer);
-            match b.map(|b| (b.limits.lower, b.limits.upper)) {
+            match joint_body(model, iq).map(|b| (b.limits.lower, b.limits.upper)) {
                 Some((Some(lo), Some(hi))) => q[iq] > lo + margin && q[iq] < hi - margin,
                 _ => true,
             }
