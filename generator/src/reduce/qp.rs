@@ -723,17 +723,7 @@ mod tests {
         let mut sim = b.sim.clone();
         let mut pol = b.policy.clone();
         let c0 = b.com_nominal;
-        let mut worst = 0.0f64;
-        let t_end = sim.t + 2.0;
-        let mut k = 0;
-        while sim.t < t_end {
-            sim.step(&mut pol).unwrap();
-            k += 1;
-            if k % 20 == 0 {
-                let c = sim.com();
-                worst = worst.max(((c[0] - c0[0]).powi(2) + (c[1] - c0[1]).powi(2) + (c[2] - c0[2]).powi(2)).sqrt());
-            }
-        }
+        let worst = crate::sim::scenario::tests::worst_com_drift(&mut sim, &mut pol, c0, 2.0);
         let rate = sim.v[6..].iter().fold(0.0f64, |a, x| a.max(x.abs()));
         let stats = match &pol {
             crate::sim::controllers::SimPolicy::ReducedQp(p) => p.stats(),

@@ -484,6 +484,23 @@ pub(crate) mod tests {
         })
     }
 
+    /// Runs `sim` under `pol` for `secs` and returns the largest distance
+    /// of the CoM from `c0`, sampled every 20 steps.
+    pub(crate) fn worst_com_drift(sim: &mut Sim<'_>, pol: &mut SimPolicy<'_>, c0: [f64; 3], secs: f64) -> f64 {
+        let mut worst = 0.0f64;
+        let t_end = sim.t + secs;
+        let mut k = 0;
+        while sim.t < t_end {
+            sim.step(pol).unwrap();
+            k += 1;
+            if k % 20 == 0 {
+                let c = sim.com();
+                worst = worst.max(((c[0] - c0[0]).powi(2) + (c[1] - c0[1]).powi(2) + (c[2] - c0[2]).powi(2)).sqrt());
+            }
+        }
+        worst
+    }
+
     pub(crate) fn bench(name: &str, dt: f64) -> Bench<'static> {
         let (model, c) = setup();
         let e = &c.schedule.entries[0];
@@ -498,17 +515,7 @@ pub(crate) mod tests {
         let mut sim = b.sim.clone();
         let mut pol = b.policy.clone();
         let c0 = sim.com();
-        let mut worst = 0.0f64;
-        let t_end = sim.t + 10.0;
-        let mut k = 0;
-        while sim.t < t_end {
-            sim.step(&mut pol).unwrap();
-            k += 1;
-            if k % 20 == 0 {
-                let c = sim.com();
-                worst = worst.max(((c[0] - c0[0]).powi(2) + (c[1] - c0[1]).powi(2) + (c[2] - c0[2]).powi(2)).sqrt());
-            }
-        }
+        let worst = worst_com_drift(&mut sim, &mut pol, c0, 10.0);
         println!("CoM drift over 10 s: {:.4} mm", worst * 1e3);
         assert!(worst < 1e-3, "CoM drift {:.3} mm", worst * 1e3);
     }
