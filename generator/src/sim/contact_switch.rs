@@ -386,17 +386,24 @@ mod tests {
         (cfg, model, c)
     }
 
+    /// `name`'s config designed, with the single-support set added for the
+    /// run when the config has none.
+    fn design_with_single_support(name: &str) -> (Model, Controller) {
+        let (cfg, model, c) = design(name);
+        let c = match single_support_config(&cfg, &model, &c).unwrap() {
+            Some(cfg2) => cfg2.design_controller(&model).unwrap().unwrap(),
+            None => c,
+        };
+        (model, c)
+    }
+
     /// The references: the single-support pose has the CoM above the
     /// stance sole with both feet held; the lift raises the swing sole by
     /// LIFT_HEIGHT with the stance sole held.
     #[test]
     fn contact_switch_references_shift_the_com_and_lift_the_foot() {
         for name in ["lower_body16", "humanoid38"] {
-            let (cfg, model, c) = design(name);
-            let c = match single_support_config(&cfg, &model, &c).unwrap() {
-                Some(cfg2) => cfg2.design_controller(&model).unwrap().unwrap(),
-                None => c,
-            };
+            let (model, c) = design_with_single_support(name);
             let cs = ContactSwitch::prepare(&model, &c).unwrap();
             let frames: Vec<usize> = feet_of(&c, 0).unwrap().iter().map(|f| f.frame).collect();
             let f0 = placements(&model, &c.schedule.entries[0].q0, &frames);
@@ -420,11 +427,7 @@ mod tests {
     #[ignore]
     fn contact_switch_double_single_double() {
         for name in ["lower_body16", "humanoid38"] {
-            let (cfg, model, c) = design(name);
-            let c = match single_support_config(&cfg, &model, &c).unwrap() {
-                Some(cfg2) => cfg2.design_controller(&model).unwrap().unwrap(),
-                None => c,
-            };
+            let (model, c) = design_with_single_support(name);
             let cs = ContactSwitch::prepare(&model, &c).unwrap();
             let r = run(&model, &c, &cs, SimOptions::default()).unwrap();
             println!("{name}: {r:?}");
