@@ -58,31 +58,40 @@ pub struct MomentumWeights {
 }
 
 impl Default for MomentumWeights {
-    /// `Q_com = diag(1e4, 1e4, 1e3)`, `Q_G = diag(1, 1, 1, 10, 10, 10)`,
-    /// `Q_R = diag(10·I, 1e-2·I)` on positions and velocities (base and
-    /// joints alike), for `R = I`.
+    /// `Q_com = diag(1e4, 1e4, 1e3)`, `Q_G = diag(0.1, 0.1, 0.1, 10, 10,
+    /// 10)`, `Q_R = diag(100·I, 1e-2·I)` on positions and velocities (base
+    /// and joints alike), for `R = I`.
     ///
-    /// Rationale (tuned on humanoid38 and talos_reduced in double support,
-    /// see the `design` tests): the horizontal CoM carries the heaviest
-    /// weight, as in the paper's experiments (§III): 1 cm of CoM error
-    /// costs like 1 N·m of torque. `Q_R` on positions is an order below the
-    /// joint-space default (`q_pos = 100`) so that it does not dominate
-    /// (§II-D) but keeps `Q` positive definite and sets the slowest
-    /// closed-loop rate — the posture modes that move neither the CoM nor
-    /// the momentum are held by `Q_R` alone (humanoid38: slowest decay
-    /// ≈ 0.82 s⁻¹ with 10, 0.29 s⁻¹ with 1). The velocity weight bounds the
-    /// fastest closed-loop pole, `|λ|_max ≈ σ_max(Φ₀)·√(q_vel,eff/r)` (see
+    /// Rationale (tuned in the push simulator, `tauforge simulate
+    /// --controller lqr-momentum --max`, on humanoid38 and talos_reduced in
+    /// double support): the horizontal CoM carries the heaviest weight, as
+    /// in the paper's experiments (§III): 1 cm of CoM error costs like
+    /// 1 N·m of torque (10× more: every push rejects less). `Q_R` on
+    /// positions equals the joint-space default (`q_pos = 100`): it is what
+    /// holds the posture modes that move neither the CoM nor the momentum,
+    /// and with 10 (the earlier default) they decay so slowly that 3 s
+    /// after a 4 N·s push ‖θ̇‖∞ was still above the 0.05 rad/s of
+    /// "recovered" (humanoid38 push-back 3.9 N·s, talos_reduced push-front
+    /// 2.5 N·s; with 100: 18.9 and 15.1 N·s). A larger `Q_R` (300) makes the
+    /// posture stiffer and the front pushes worse (humanoid38 8.9 → 8.1
+    /// N·s). The angular-momentum weight 10 damps the slow arm swing that
+    /// limits the joint-space LQR on talos_reduced's front push; the linear
+    /// momentum weight 0.1 (1 before) leaves the CoM free to move with the
+    /// push (humanoid38 side 4.9 → 5.6 N·s, front 8.6 → 8.9 N·s at
+    /// `Q_R = 100`). The velocity weight bounds the fastest closed-loop
+    /// pole, `|λ|_max ≈ σ_max(Φ₀)·√(q_vel,eff/r)` (see
     /// [`super::design::DesignOptions::default`]): the fast modes are the
     /// light distal links, whose momentum is small, so `Q_G` adds little
     /// there and the regularization `1e-2` keeps the 1 kHz loop stable
-    /// (humanoid38: `|λ|_max ≈ 237 rad/s`, `|λ|·dt ≈ 0.24`). Larger `Q_G`
-    /// slows the posture modes (`Q_G ×10`: slowest decay 0.45 s⁻¹).
+    /// (`tauforge generate` with `kind = "lqr-momentum"`: humanoid38
+    /// `|λ|_max ≈ 210 rad/s`, slowest decay 2.3 s⁻¹; talos_reduced 96 rad/s
+    /// and 0.96 s⁻¹).
     fn default() -> Self {
         MomentumWeights {
             q_com: [1e4, 1e4, 1e3],
-            q_g: [1.0, 1.0, 1.0, 10.0, 10.0, 10.0],
-            reg_base_pos: 10.0,
-            reg_joint_pos: 10.0,
+            q_g: [0.1, 0.1, 0.1, 10.0, 10.0, 10.0],
+            reg_base_pos: 100.0,
+            reg_joint_pos: 100.0,
             reg_base_vel: 1e-2,
             reg_joint_vel: 1e-2,
         }
