@@ -66,6 +66,11 @@ pub struct DesignOptions {
     pub cost: StateCost,
     /// Weight on every torque (`R = r·I`), `> 0`.
     pub r: f64,
+    /// Per-torque factors on `r` (`R = r·diag(r_scale)`, NU entries, each
+    /// `> 0`); empty: all 1. A large factor makes the LQR use that joint
+    /// little (the contact switch weights the stance ankle, whose high
+    /// single-support gains shake the foot on the compliant ground).
+    pub r_scale: Vec<f64>,
     /// Finite-difference step of [`linearize`].
     pub epsilon: f64,
     /// The controller period. With [`SampledDesign::ContinuousChecked`] the
@@ -101,6 +106,7 @@ impl Default for DesignOptions {
         DesignOptions {
             cost: StateCost::JOINT_DEFAULT,
             r: 1.0,
+            r_scale: Vec::new(),
             epsilon: DEFAULT_EPSILON,
             dt: Some(1e-3),
             method: SampledDesign::ContinuousChecked,
@@ -354,7 +360,14 @@ pub fn design_lqr(
         }
         StateCost::Momentum(w) => momentum_cost(model, q0, w)?.q,
     };
-    let r = DMatrix::identity(nu, nu) * opts.r;
+    if !opts.r_scale.is_empty() && (opts.r_scale.len() != nu || opts.r_scale.iter().any(|x| !(*x > 0.0 && x.is_finite()))) {
+        return Err(LinearizeError::InvalidArgument(format!("r_scale: {} factors for {nu} torques, each must be finite and > 0", opts.r_scale.len())));
+    }
+    let r = if opts.r_scale.is_empty() {
+        DMatrix::identity(nu, nu) * opts.r
+    } else {
+        DMatrix::from_diagonal(&DVector::from_iterator(nu, opts.r_scale.iter().map(|x| x * opts.r)))
+    };
     let v = &realization.basis;
     let q_r = v.transpose() * &q * v;
     let q_r = (&q_r + q_r.transpose()) * 0.5;

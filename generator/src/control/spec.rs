@@ -117,6 +117,10 @@ pub struct ControllerSpec {
     /// Weight on every torque; default 1.
     #[serde(default)]
     pub r: Option<f64>,
+    /// Per-joint factor on `r` for that joint's torque (`R = r·diag`),
+    /// by joint name; default 1 for every joint.
+    #[serde(default)]
+    pub r_joints: Option<BTreeMap<String, f64>>,
     /// `lqr-momentum`: diagonal of `Q_com` (on the CoM position, m⁻²).
     #[serde(default)]
     pub q_com: Option<[f64; 3]>,
@@ -358,6 +362,22 @@ pub fn resolve_with_reduced(
     let el = "controller";
     let mut options = DesignOptions::default();
     options.r = positive(el, "r", controller.r, options.r)?;
+    if let Some(rj) = &controller.r_joints {
+        let nu = model.nv - 6;
+        let mut scale = vec![1.0; nu];
+        for (name, &f) in rj {
+            let b = model
+                .bodies
+                .iter()
+                .find(|b| b.joint_name == *name && b.kind != JointKind::FreeFlyer && b.mimic.is_none() && b.kind.nv() == 1)
+                .ok_or_else(|| err(el, format!("r_joints: \"{name}\" is not a 1-DoF joint of robot \"{}\"", model.name)))?;
+            if !(f > 0.0 && f.is_finite()) {
+                return Err(err(el, format!("r_joints: \"{name}\" = {f} must be finite and > 0")));
+            }
+            scale[b.idx_v - 6] = f;
+        }
+        options.r_scale = scale;
+    }
     options.cost = match controller.kind {
         ControllerKind::Lqr => {
             if controller.q_com.is_some() || controller.q_momentum.is_some() || controller.q_reg_pos.is_some() || controller.q_reg_vel.is_some() {

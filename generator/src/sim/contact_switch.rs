@@ -35,7 +35,7 @@
 //! N·m that does not scale with its load) and the foot pivots and slides
 //! (lower_body16, 2.42 s) or the law goes unstable as it rolls (humanoid38
 //! 2.05 s, talos_reduced 1.99 s), before the hand-over. Handing the gains
-//! over by the swing load ([`HANDOVER_SHARE`] > 0, blend of the two
+//! over by the swing load ([`knob("K_HANDOVER", HANDOVER_SHARE_)`] > 0, blend of the two
 //! entries) and an inset stance load point ([`INSET`] > 0, the swing foot
 //! unloaded with the CoM still inside the stance sole) were tried and fell
 //! earlier (humanoid38 1.61 s, the swing sole sliding under the single law).
@@ -57,21 +57,29 @@ use serde::Serialize;
 
 /// Swing-foot lift (m).
 pub const LIFT_HEIGHT: f64 = 0.02;
-const SHIFT: f64 = 2.0;
-/// Hold at the end of the shift (double-support gains, the swing foot
-/// unloaded by the feed-forward) before the single-support gains take over.
+/// Weight-shift duration (s): 2.0 fell in the shift on all three robots
+/// (module doc), 3.0 reaches the hand-over.
+const SHIFT: f64 = 3.0;
+/// Hand-over (s) at the end of the shift: the gains blend from the double-
+/// to the single-support entry while the swing foot's floor share
+/// ([`SWING_FLOOR`]) goes to zero (module doc).
 const HOLD: f64 = 0.3;
-const T_LIFT: f64 = SETTLE + SHIFT + HOLD;
-/// The swing foot's share of the weight below which the hand-over from the
-/// double- to the single-support gains starts (complete at share 0); 0: no
-/// blend, the hand-over at the lift (0.10 measured worse, module doc).
-const HANDOVER_SHARE: f64 = 0.0;
+const T_SHIFT_END: f64 = SETTLE + SHIFT;
+const T_LIFT: f64 = T_SHIFT_END + HOLD;
 /// The stance load point's inset as a fraction of the stance sole's extent
 /// toward the swing sole (0.5 measured worse, module doc).
 const INSET: f64 = 0.0;
 /// The swing foot's least share of the weight under the double-support law
-/// (0.15 measured: the same falls, lower_body16's at 2.55 s).
+/// (0.15 measured: the same falls, lower_body16's at 2.55 s), released to
+/// zero over the hand-over.
 const SWING_FLOOR: f64 = 0.08;
+/// Factor on the torque weight r of the stance foot's ankle joints (the two
+/// joints nearest its sole) in the designs of the run: with 1 the
+/// single-support entry does not hold its own nominal pose (the stance
+/// ankle saturates and the foot chatters on the compliant ground: slid 1 cm
+/// in 0.09 s on lower_body16, CoP on the edge at 0.85 s on humanoid38);
+/// 30 holds it 3 s on lower_body16, 100 on both (measured, module doc).
+pub const STANCE_ANKLE_R: f64 = 100.0;
 const T_DOWN: f64 = T_LIFT + 1.5;
 const T_BACK: f64 = T_DOWN + 0.5;
 const T_END: f64 = T_BACK + SHIFT + 1.5;
@@ -112,19 +120,44 @@ pub fn single_support_pose(model: &Model, c: &Controller) -> Result<Vec<f64>, St
     solve_pose(model, &e.q0, &Targets { feet: f0.clone(), base_z: None, com_xy: Some([a[0], a[1]]), upright: true })
 }
 
-/// `cfg` with a single-support set and pose on entry 0's anchor, if it has
-/// none (see the module doc); `c` is `cfg`'s design.
-pub fn single_support_config(cfg: &Config, model: &Model, c: &Controller) -> Result<Option<Config>, String> {
-    if single_entry(c).is_some() {
-        return Ok(None);
+/// The two joints nearest the sole frame of contact `contact` (its ankle).
+fn ankle_joints(model: &Model, c: &Controller, contact: usize) -> Vec<String> {
+    let frame = c.resolved.contacts[contact].contact.frame();
+    let mut out = Vec::new();
+    let mut b = model.frames.get(frame).and_then(|f| f.body);
+    while let Some(i) = b {
+        let body = &model.bodies[i];
+        if out.len() == 2 || body.kind == JointKind::FreeFlyer {
+            break;
+        }
+        if body.mimic.is_none() && body.kind.nv() == 1 {
+            out.push(body.joint_name.clone());
+        }
+        b = body.parent;
     }
+    out
+}
+
+/// The config of the run: `cfg` with the stance ankle's torque weight
+/// ([`STANCE_ANKLE_R`]) and, if it has none, a single-support set and pose
+/// on entry 0's anchor (module doc); `c` is `cfg`'s design. Design it for
+/// the run (always `Some`; an `Option` for the callers' fallback).
+pub fn single_support_config(cfg: &Config, model: &Model, c: &Controller) -> Result<Option<Config>, String> {
     let e = c.schedule.entries.first().ok_or("empty gain table")?;
-    let anchor = c.resolved.contacts[c.resolved.sets[e.set].1[0]].name.clone();
-    let q = single_support_pose(model, c)?;
+    let anchor_idx = *c.resolved.sets.get(e.set).and_then(|s| s.1.first()).ok_or("the first entry's set has no contact")?;
     let mut out = cfg.clone();
-    out.contact_sets.push(ContactSetSpec { name: "single".into(), contacts: vec![anchor] });
-    out.poses.push(PoseSpec { name: "single_stand".into(), set: "single".into(), schedule: 0.0, joints: joint_map(model, &q)? });
     out.reduced.clear();
+    let spec = out.controller.as_mut().ok_or("no [controller] table")?;
+    let rj = spec.r_joints.get_or_insert_with(Default::default);
+    for j in ankle_joints(model, c, anchor_idx) {
+        *rj.entry(j).or_insert(1.0) *= STANCE_ANKLE_R;
+    }
+    if single_entry(c).is_none() {
+        let anchor = c.resolved.contacts[anchor_idx].name.clone();
+        let q = single_support_pose(model, c)?;
+        out.contact_sets.push(ContactSetSpec { name: "single".into(), contacts: vec![anchor] });
+        out.poses.push(PoseSpec { name: "single_stand".into(), set: "single".into(), schedule: 0.0, joints: joint_map(model, &q)? });
+    }
     Ok(Some(out))
 }
 
@@ -193,36 +226,50 @@ impl ContactSwitch {
         let cs = &c.schedule.set_contacts[c.schedule.entries[self.single].set];
         let sw = self.swing;
         let inset = self.inset;
-        let mut blend = |s: f64, sd: f64| -> Result<RefState, String> {
+        // The shift's feed-forward is the inverse dynamics of the
+        // reference with its velocity and acceleration (the static one
+        // left the CoM 7 mm behind the reference on humanoid38 as the
+        // shift decelerated, while the swing foot unloaded).
+        let mut blend = |s: f64, sd: f64, sdd: f64, w: f64| -> Result<RefState, String> {
             let (q, dq) = self.shift.at(model, s);
-            let z = vec![0.0; model.nv];
-            let share = swing_share(model, &q, cd, sw, inset).max(SWING_FLOOR);
+            let curv = self.shift.curvature(model, s);
+            let v: Vec<f64> = dq.iter().map(|x| x * sd).collect();
+            let a: Vec<f64> = dq.iter().zip(&curv).map(|(x, c)| c * sd * sd + x * sdd).collect();
+            let share = swing_share(model, &q, cd, sw, inset).max(SWING_FLOOR * (1.0 - w));
             let tau_ff = if share > 0.0 {
                 let shares: Vec<f64> = (0..cd.len()).map(|k| if k == sw { share } else { 1.0 - share }).collect();
-                distributed_feedforward(model, ws, &q, &z, &z, cd, &shares)?
+                distributed_feedforward(model, ws, &q, &v, &a, cd, &shares)?
             } else {
-                inverse_dynamics_feedforward(model, ws, &q, &z, &z, cs)?
+                inverse_dynamics_feedforward(model, ws, &q, &v, &a, cs)?
             };
-            // Hand-over by the swing foot's load: the double-support gains
-            // while it carries more than HANDOVER_SHARE of the weight, the
-            // single-support ones once it carries none, blended between (a
-            // nearly unloaded foot rolls on its edge under the double-support
-            // law, which assumes it fixed).
-            let w = if share >= HANDOVER_SHARE { 0.0 } else { min_jerk(HANDOVER_SHARE - share, 0.0, HANDOVER_SHARE).0 };
-            Ok(RefState { q, v: dq.iter().map(|x| x * sd).collect(), schedule: w, gains: Gains::Blend(self.double, self.single), tau_ff: Some(tau_ff) })
+            Ok(RefState { q, v, schedule: w, gains: Gains::Blend(self.double, self.single), tau_ff: Some(tau_ff) })
+        };
+        // s̈ of the minimum-jerk progress.
+        let sdd = |t: f64, t0: f64, p: f64| -> f64 {
+            let u = (t - t0) / p;
+            if u > 0.0 && u < 1.0 { 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / (p * p) } else { 0.0 }
         };
         if t < T_LIFT {
+            // Hand-over in time over HOLD, once the CoM is above the
+            // stance sole (a hand-over by the swing load during the shift,
+            // 0.10–0.30 of the weight, fell earlier: module doc).
             let (s, sd) = min_jerk(t, SETTLE, SHIFT);
-            blend(s, sd)
+            blend(s, sd, sdd(t, SETTLE, SHIFT), min_jerk(t, T_SHIFT_END, HOLD).0)
         } else if t < T_BACK {
             let (u, ud) = min_jerk(t, T_LIFT, 0.5);
             let (w, wd) = min_jerk(t, T_DOWN, 0.5);
             let (h, hd) = (LIFT_HEIGHT * (u - w), LIFT_HEIGHT * (ud - wd));
             let (q, dq) = self.lift.at(model, h);
-            Ok(RefState { q, v: dq.iter().map(|x| x * hd).collect(), schedule: 0.0, gains: Gains::Fixed(self.single), tau_ff: None })
+            // The stance foot's static inverse dynamics of the lift pose
+            // (the table's τ₀ is that of the single-support entry's own pose).
+            let z = vec![0.0; model.nv];
+            let tau_ff = inverse_dynamics_feedforward(model, ws, &q, &z, &z, cs)?;
+            Ok(RefState { q, v: dq.iter().map(|x| x * hd).collect(), schedule: 0.0, gains: Gains::Fixed(self.single), tau_ff: Some(tau_ff) })
         } else {
+            // Back: the double-support gains return over HOLD after the
+            // touch-down, the swing foot reloaded from the floor share.
             let (s, sd) = min_jerk(t, T_BACK, SHIFT);
-            blend(1.0 - s, -sd)
+            blend(1.0 - s, -sd, -sdd(t, T_BACK, SHIFT), 1.0 - min_jerk(t, T_BACK, HOLD).0)
         }
     }
 }
@@ -433,6 +480,32 @@ mod tests {
             println!("{name}: {r:?}");
             assert!(r.completed, "{name}: {r:?}");
             assert!(r.max_lift > 0.5 * LIFT_HEIGHT, "{name}: the swing foot did not lift: {r:?}");
+        }
+    }
+
+    /// The single-support entry of the run, started at its own q₀ at rest
+    /// with the stance foot only, holds it for 3 s under its own gains and
+    /// τ₀: no fall, CoM within 1 mm. With the stance ankle's torque weight
+    /// at 1 (no [`STANCE_ANKLE_R`]) it falls on both robots (measured: the
+    /// ankle saturates, the foot chatters and slides or its CoP sits on
+    /// the edge, within 0.09 s on lower_body16, 0.85 s on humanoid38).
+    #[test]
+    fn contact_switch_single_support_entry_holds_its_pose() {
+        for name in ["lower_body16", "humanoid38"] {
+            let (model, c) = design_with_single_support(name);
+            let cs = ContactSwitch::prepare(&model, &c).unwrap();
+            let k = cs.single;
+            let e = &c.schedule.entries[k];
+            let feet = feet_of(&c, e.set).unwrap();
+            assert_eq!(feet.len(), 1, "{name}");
+            let r0 = RefState { q: e.q0.clone(), v: vec![0.0; model.nv], schedule: 0.0, gains: Gains::Fixed(k), tau_ff: None };
+            let mut pol = Tracking::new(&model, &c.schedule, 0.0, 1e-3, Box::new(move |_| Ok(r0.clone())));
+            let mut r = run_tracking(&model, e.q0.clone(), feet, SimOptions::default(), 3.0, &mut pol, |_| vec![false], |_| {}).unwrap();
+            let (c1, c0) = (r.sim.com(), com_of(&model, &e.q0));
+            let drift = ((c1[0] - c0[0]).powi(2) + (c1[1] - c0[1]).powi(2) + (c1[2] - c0[2]).powi(2)).sqrt();
+            println!("{name}: fall {:?}, CoM drift {:.3} mm", r.fall, drift * 1e3);
+            assert!(r.fall.is_none(), "{name}: {:?}", r.fall);
+            assert!(drift < 1e-3, "{name}: CoM drift {:.3} mm", drift * 1e3);
         }
     }
 }
