@@ -735,6 +735,11 @@ mod tests {
             ..Default::default()
         };
         assert!(design_lqr(&model, &q0, &contacts, &bad).is_err());
+        // r_scale: NU factors, each > 0.
+        let bad = DesignOptions { r_scale: vec![1.0; 3], ..Default::default() };
+        assert!(design_lqr(&model, &q0, &contacts, &bad).is_err());
+        let bad = DesignOptions { r_scale: vec![-1.0; model.nv - 6], ..Default::default() };
+        assert!(design_lqr(&model, &q0, &contacts, &bad).is_err());
         assert!(design_lqr(&model, &q0[1..], &contacts, &DesignOptions::default()).is_err());
         assert!(design_lqr(&model, &q0, &[], &DesignOptions::default()).is_err());
         let bad = DesignOptions {

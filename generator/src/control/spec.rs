@@ -504,6 +504,12 @@ mod tests {
         let knee = m.bodies.iter().find(|b| b.joint_name.contains("knee")).unwrap();
         let r = resolve(&m, &ControllerSpec::default(), &soles(), &double(), &[pose("bent", 1.0, &[(&knee.joint_name, 0.4)])]).unwrap();
         assert_eq!(r.poses[0].joints[knee.idx_q - 7], 0.4);
+        // r_joints: the factor at the joint's torque index, 1 elsewhere.
+        let rj = ControllerSpec { r_joints: Some([(knee.joint_name.clone(), 100.0)].into_iter().collect()), ..Default::default() };
+        let r = resolve(&m, &rj, &soles(), &double(), &[pose("stand", 0.0, &[])]).unwrap();
+        assert_eq!(r.options.r_scale.len(), m.nv - 6);
+        assert_eq!(r.options.r_scale[knee.idx_v - 6], 100.0);
+        assert_eq!(r.options.r_scale.iter().filter(|x| **x == 1.0).count(), m.nv - 7);
     }
 
     #[test]
@@ -523,6 +529,12 @@ mod tests {
         assert!(e.reason.contains("\"left\""), "{e}");
         let e = resolve(&m, &ControllerSpec { r: Some(-1.0), ..c.clone() }, &soles(), &double(), &[pose("p", 0.0, &[])]).unwrap_err();
         assert!(e.reason.contains("r = -1"), "{e}");
+        let bad_rj = |n: &str, f: f64| ControllerSpec { r_joints: Some([(n.to_string(), f)].into_iter().collect()), ..Default::default() };
+        let e = resolve(&m, &bad_rj("no_such_joint", 2.0), &soles(), &double(), &[pose("p", 0.0, &[])]).unwrap_err();
+        assert!(e.element == "controller" && e.reason.contains("r_joints") && e.reason.contains("no_such_joint"), "{e}");
+        let knee = m.bodies.iter().find(|b| b.joint_name.contains("knee")).unwrap().joint_name.clone();
+        let e = resolve(&m, &bad_rj(&knee, 0.0), &soles(), &double(), &[pose("p", 0.0, &[])]).unwrap_err();
+        assert!(e.reason.contains("> 0"), "{e}");
         let e = resolve(&m, &c, &soles(), &double(), &[]).unwrap_err();
         assert!(e.reason.contains("[[poses]]"), "{e}");
         let mut two = soles();

@@ -11,38 +11,75 @@
 //! the base upright (free in height) and the CoM above the anchor sole's origin,
 //! re-designed by the same LQR design as the config's other poses.
 //!
-//! **Timeline** (s): settle to 0.5; weight shift 0.5–2.5 (reference from
+//! **Stance-ankle weight.** Every design of the run (the example configs
+//! are unchanged) weights the torques of the stance foot's ankle, the two
+//! joints nearest its sole, by [`STANCE_ANKLE_R`] × r. With the uniform
+//! r the single-support entry does not hold its own nominal pose in the
+//! simulator (measured, 3 s from its q₀ at rest, table τ₀): its stance
+//! ankle saturates at the effort limit and the sole chatters on the
+//! compliant ground (corner loads of thousands of newtons), sliding 1 cm
+//! in 0.09 s on lower_body16 and putting the CoP on the edge at 0.85 s on
+//! humanoid38. The LQR assumes a rigid contact, where any ankle torque is
+//! available; the factor makes it balance with the hip and the rest of the
+//! body instead. 100: both hold (CoM drift 0.14 mm and 0.36 mm); 30:
+//! lower_body16 holds, humanoid38 tilts 30° at 0.21 s (test
+//! `contact_switch_single_support_entry_holds_its_pose`); 3 and 10 on
+//! both feet's ankles fell on both robots.
+//!
+//! **Timeline** (s): settle to 0.5; weight shift 0.5–3.5 (reference from
 //! the double pose to the single-support IK pose, both feet held, under the
-//! double-support gains); hold at the single-support pose to 2.8; at 2.8
-//! the single-support entry takes over; swing foot up [`LIFT_HEIGHT`]
-//! 2.8–3.3, held to 4.3, down to 4.8 (single law, reference: the IK pose
-//! with the swing sole raised, the CoM kept above the stance sole, the base
-//! upright); shift back 4.8–6.8; hold to 8.3.
+//! double-support gains); hand-over 3.5–3.8 (the gains blend min-jerk from
+//! the double to the single entry while the swing foot's floor share goes
+//! to zero); swing foot up [`LIFT_HEIGHT`] 3.8–4.3, held to 5.3, down to
+//! 5.8 (single law, reference: the IK pose with the swing sole raised, the
+//! CoM kept above the stance sole, the base upright; feed-forward: the
+//! stance foot's static inverse dynamics of it); shift back 5.8–8.8 with
+//! the hand-over back 5.8–6.1; hold to 10.3.
 //!
 //! **Feed-forward of the shift** ([`super::feedforward::distributed_feedforward`]):
-//! the static inverse dynamics of the reference pose with both feet, the
-//! contact forces closest to a prescribed split, the swing foot's share of
-//! the weight by the lever rule ([`swing_share`]: ½ → 0 as the CoM moves
-//! above the stance sole), floored at [`SWING_FLOOR`] under the
-//! double-support law. It replaces the minimum-‖τ‖ blend of the two
-//! entries' inverse dynamics, with which humanoid38 slid a sole 0.37 s into
-//! the shift and lower_body16 and talos_reduced rolled the unloading sole's
-//! CoP onto its edge (measured).
+//! the inverse dynamics of the reference (q, v, a: the path's tangent and
+//! curvature with the min-jerk ṡ, s̈) with both feet, the contact forces
+//! closest to a prescribed split, the swing foot's share of the weight by
+//! the lever rule ([`swing_share`]: ½ → 0 as the CoM moves above the stance
+//! sole), floored at [`SWING_FLOOR`] under the double-support law. It
+//! replaces the minimum-‖τ‖ blend of the two entries' inverse dynamics,
+//! with which humanoid38 slid a sole 0.37 s into the shift and lower_body16
+//! and talos_reduced rolled the unloading sole's CoP onto its edge
+//! (measured).
 //!
-//! **Measured, not solved yet:** the shift now runs 1.5–1.9 s on the three
-//! robots without a slide, but as the swing foot unloads to ~5 % of the
-//! weight its CoP goes to the inner/toe corner (an ankle moment of a few
-//! N·m that does not scale with its load) and the foot pivots and slides
-//! (lower_body16, 2.42 s) or the law goes unstable as it rolls (humanoid38
-//! 2.05 s, talos_reduced 1.99 s), before the hand-over. Handing the gains
-//! over by the swing load ([`knob("K_HANDOVER", HANDOVER_SHARE_)`] > 0, blend of the two
-//! entries) and an inset stance load point ([`INSET`] > 0, the swing foot
-//! unloaded with the CoM still inside the stance sole) were tried and fell
-//! earlier (humanoid38 1.61 s, the swing sole sliding under the single law).
+//! **Measured before this version** (2 s shift, static feed-forward,
+//! uniform r, the hand-over a switch at the lift): as the swing foot
+//! unloads to ~5 % its CoP goes to the inner/toe corner and the foot
+//! pivots and slides (lower_body16 2.42 s) or the law goes unstable
+//! (humanoid38 2.05 s, talos_reduced 1.99 s), before the hand-over; the
+//! static feed-forward leaves the CoM up to 7.5 mm behind the reference
+//! (humanoid38) as the shift decelerates. A hand-over by the swing load
+//! during the shift (blends starting at 0.12–0.30 of the weight, done
+//! at 0.10–0.20) fell earlier on all three (1.61–2.41 s, a sole sliding
+//! under the single law), and so did (earlier measurement) an inset
+//! stance load point ([`INSET`] 0.5). A 3 s shift with the static feed-forward reached the
+//! hand-over only on lower_body16 and fell there; the dynamic feed-forward
+//! with a 2 s shift fell at 0.80 s on humanoid38.
 //!
-//! **Completed:** no fall (the swing foot exempt from 2.0 s to 4.05 s) and
-//! at the end the CoM within [`super::scenario::COM_TOL`] of nominal and
-//! ‖θ̇‖∞ < [`super::scenario::JOINT_RATE_TOL`].
+//! **Measured now** (`tauforge simulate CONFIG --scenario contact-switch`):
+//! the shift and the hand-over pass on all three robots, the single law
+//! lifts the swing foot (max lift 3.4 and 3.0 cm on humanoid38 and
+//! talos_reduced, the 2 cm reference overshot; peak CoM error over the run
+//! 6.0 and 1.9 mm), but none completes: humanoid38's swing foot oscillates
+//! in the air up to 13 cm from its start (period ≈ 0.8 s, lightly damped;
+//! probably the single law balancing with the free leg) and lands 10.8 cm
+//! off (fall at 5.85 s); talos_reduced's lands 8 mm off on its inner edge and slides as
+//! it reloads (6.07 s); lower_body16 tilts 30° during the lift (4.21 s, the
+//! swing foot 17 cm up). With the stance-ankle factor 30 instead of 100
+//! talos_reduced completes (final CoM error 2.1 mm, ‖θ̇‖∞ 0.002 rad/s,
+//! touchdown 6.4 mm off) but humanoid38 falls at the hand-over (3.84 s)
+//! and its single-support entry does not hold its pose (above); 20, 40,
+//! 50, 70, 150 and 300 complete none.
+//!
+//! **Completed:** no fall (the swing foot exempt from the lift to 0.05 s
+//! after the touch-down) and at the end the CoM within
+//! [`super::scenario::COM_TOL`] of nominal and ‖θ̇‖∞ <
+//! [`super::scenario::JOINT_RATE_TOL`].
 
 use super::feedforward::{distributed_feedforward, inverse_dynamics_feedforward};
 use super::integrator::{SimError, SimOptions};
@@ -466,10 +503,10 @@ mod tests {
 
     /// lower_body16 has its own left-support set; humanoid38 gets one.
     /// Both switch double → single (swing foot up) → double. Ignored: it
-    /// does not complete yet. Measured with the force-distributed weight
-    /// shift: the swing foot, down to 5 % of the weight, pivots on its toe
-    /// corner and slides 1 cm (lower_body16 at 2.42 s) or the robot goes
-    /// unstable as it rolls (humanoid38 at 2.05 s), before the hand-over.
+    /// does not complete yet. Measured (module doc): both pass the shift
+    /// and the hand-over; humanoid38's swing foot oscillates in the air and
+    /// lands 10.8 cm off (5.85 s), lower_body16 tilts 30° during the lift
+    /// (4.21 s).
     #[test]
     #[ignore]
     fn contact_switch_double_single_double() {
