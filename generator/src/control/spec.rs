@@ -117,6 +117,10 @@ pub struct ControllerSpec {
     /// Weight on every torque; default 1.
     #[serde(default)]
     pub r: Option<f64>,
+    /// Per-joint factor on `r` for that joint's torque (`R = r·diag`),
+    /// by joint name; default 1 for every joint.
+    #[serde(default)]
+    pub r_joints: Option<BTreeMap<String, f64>>,
     /// `lqr-momentum`: diagonal of `Q_com` (on the CoM position, m⁻²).
     #[serde(default)]
     pub q_com: Option<[f64; 3]>,
@@ -358,6 +362,22 @@ pub fn resolve_with_reduced(
     let el = "controller";
     let mut options = DesignOptions::default();
     options.r = positive(el, "r", controller.r, options.r)?;
+    if let Some(rj) = &controller.r_joints {
+        let nu = model.nv - 6;
+        let mut scale = vec![1.0; nu];
+        for (name, &f) in rj {
+            let b = model
+                .bodies
+                .iter()
+                .find(|b| b.joint_name == *name && b.kind != JointKind::FreeFlyer && b.mimic.is_none() && b.kind.nv() == 1)
+                .ok_or_else(|| err(el, format!("r_joints: \"{name}\" is not a 1-DoF joint of robot \"{}\"", model.name)))?;
+            if !(f > 0.0 && f.is_finite()) {
+                return Err(err(el, format!("r_joints: \"{name}\" = {f} must be finite and > 0")));
+            }
+            scale[b.idx_v - 6] = f;
+        }
+        options.r_scale = scale;
+    }
     options.cost = match controller.kind {
         ControllerKind::Lqr => {
             if controller.q_com.is_some() || controller.q_momentum.is_some() || controller.q_reg_pos.is_some() || controller.q_reg_vel.is_some() {
@@ -484,6 +504,12 @@ mod tests {
         let knee = m.bodies.iter().find(|b| b.joint_name.contains("knee")).unwrap();
         let r = resolve(&m, &ControllerSpec::default(), &soles(), &double(), &[pose("bent", 1.0, &[(&knee.joint_name, 0.4)])]).unwrap();
         assert_eq!(r.poses[0].joints[knee.idx_q - 7], 0.4);
+        // r_joints: the factor at the joint's torque index, 1 elsewhere.
+        let rj = ControllerSpec { r_joints: Some([(knee.joint_name.clone(), 100.0)].into_iter().collect()), ..Default::default() };
+        let r = resolve(&m, &rj, &soles(), &double(), &[pose("stand", 0.0, &[])]).unwrap();
+        assert_eq!(r.options.r_scale.len(), m.nv - 6);
+        assert_eq!(r.options.r_scale[knee.idx_v - 6], 100.0);
+        assert_eq!(r.options.r_scale.iter().filter(|x| **x == 1.0).count(), m.nv - 7);
     }
 
     #[test]
@@ -503,6 +529,12 @@ mod tests {
         assert!(e.reason.contains("\"left\""), "{e}");
         let e = resolve(&m, &ControllerSpec { r: Some(-1.0), ..c.clone() }, &soles(), &double(), &[pose("p", 0.0, &[])]).unwrap_err();
         assert!(e.reason.contains("r = -1"), "{e}");
+        let bad_rj = |n: &str, f: f64| ControllerSpec { r_joints: Some([(n.to_string(), f)].into_iter().collect()), ..Default::default() };
+        let e = resolve(&m, &bad_rj("no_such_joint", 2.0), &soles(), &double(), &[pose("p", 0.0, &[])]).unwrap_err();
+        assert!(e.element == "controller" && e.reason.contains("r_joints") && e.reason.contains("no_such_joint"), "{e}");
+        let knee = m.bodies.iter().find(|b| b.joint_name.contains("knee")).unwrap().joint_name.clone();
+        let e = resolve(&m, &bad_rj(&knee, 0.0), &soles(), &double(), &[pose("p", 0.0, &[])]).unwrap_err();
+        assert!(e.reason.contains("> 0"), "{e}");
         let e = resolve(&m, &c, &soles(), &double(), &[]).unwrap_err();
         assert!(e.reason.contains("[[poses]]"), "{e}");
         let mut two = soles();

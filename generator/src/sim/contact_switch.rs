@@ -11,38 +11,75 @@
 //! the base upright (free in height) and the CoM above the anchor sole's origin,
 //! re-designed by the same LQR design as the config's other poses.
 //!
-//! **Timeline** (s): settle to 0.5; weight shift 0.5–2.5 (reference from
+//! **Stance-ankle weight.** Every design of the run (the example configs
+//! are unchanged) weights the torques of the stance foot's ankle, the two
+//! joints nearest its sole, by [`STANCE_ANKLE_R`] × r. With the uniform
+//! r the single-support entry does not hold its own nominal pose in the
+//! simulator (measured, 3 s from its q₀ at rest, table τ₀): its stance
+//! ankle saturates at the effort limit and the sole chatters on the
+//! compliant ground (corner loads of thousands of newtons), sliding 1 cm
+//! in 0.09 s on lower_body16 and putting the CoP on the edge at 0.85 s on
+//! humanoid38. The LQR assumes a rigid contact, where any ankle torque is
+//! available; the factor makes it balance with the hip and the rest of the
+//! body instead. 100: both hold (CoM drift 0.14 mm and 0.36 mm); 30:
+//! lower_body16 holds, humanoid38 tilts 30° at 0.21 s (test
+//! `contact_switch_single_support_entry_holds_its_pose`); 3 and 10 on
+//! both feet's ankles fell on both robots.
+//!
+//! **Timeline** (s): settle to 0.5; weight shift 0.5–3.5 (reference from
 //! the double pose to the single-support IK pose, both feet held, under the
-//! double-support gains); hold at the single-support pose to 2.8; at 2.8
-//! the single-support entry takes over; swing foot up [`LIFT_HEIGHT`]
-//! 2.8–3.3, held to 4.3, down to 4.8 (single law, reference: the IK pose
-//! with the swing sole raised, the CoM kept above the stance sole, the base
-//! upright); shift back 4.8–6.8; hold to 8.3.
+//! double-support gains); hand-over 3.5–3.8 (the gains blend min-jerk from
+//! the double to the single entry while the swing foot's floor share goes
+//! to zero); swing foot up [`LIFT_HEIGHT`] 3.8–4.3, held to 5.3, down to
+//! 5.8 (single law, reference: the IK pose with the swing sole raised, the
+//! CoM kept above the stance sole, the base upright; feed-forward: the
+//! stance foot's static inverse dynamics of it); shift back 5.8–8.8 with
+//! the hand-over back 5.8–6.1; hold to 10.3.
 //!
 //! **Feed-forward of the shift** ([`super::feedforward::distributed_feedforward`]):
-//! the static inverse dynamics of the reference pose with both feet, the
-//! contact forces closest to a prescribed split, the swing foot's share of
-//! the weight by the lever rule ([`swing_share`]: ½ → 0 as the CoM moves
-//! above the stance sole), floored at [`SWING_FLOOR`] under the
-//! double-support law. It replaces the minimum-‖τ‖ blend of the two
-//! entries' inverse dynamics, with which humanoid38 slid a sole 0.37 s into
-//! the shift and lower_body16 and talos_reduced rolled the unloading sole's
-//! CoP onto its edge (measured).
+//! the inverse dynamics of the reference (q, v, a: the path's tangent and
+//! curvature with the min-jerk ṡ, s̈) with both feet, the contact forces
+//! closest to a prescribed split, the swing foot's share of the weight by
+//! the lever rule ([`swing_share`]: ½ → 0 as the CoM moves above the stance
+//! sole), floored at [`SWING_FLOOR`] under the double-support law. It
+//! replaces the minimum-‖τ‖ blend of the two entries' inverse dynamics,
+//! with which humanoid38 slid a sole 0.37 s into the shift and lower_body16
+//! and talos_reduced rolled the unloading sole's CoP onto its edge
+//! (measured).
 //!
-//! **Measured, not solved yet:** the shift now runs 1.5–1.9 s on the three
-//! robots without a slide, but as the swing foot unloads to ~5 % of the
-//! weight its CoP goes to the inner/toe corner (an ankle moment of a few
-//! N·m that does not scale with its load) and the foot pivots and slides
-//! (lower_body16, 2.42 s) or the law goes unstable as it rolls (humanoid38
-//! 2.05 s, talos_reduced 1.99 s), before the hand-over. Handing the gains
-//! over by the swing load ([`HANDOVER_SHARE`] > 0, blend of the two
-//! entries) and an inset stance load point ([`INSET`] > 0, the swing foot
-//! unloaded with the CoM still inside the stance sole) were tried and fell
-//! earlier (humanoid38 1.61 s, the swing sole sliding under the single law).
+//! **Measured before this version** (2 s shift, static feed-forward,
+//! uniform r, the hand-over a switch at the lift): as the swing foot
+//! unloads to ~5 % its CoP goes to the inner/toe corner and the foot
+//! pivots and slides (lower_body16 2.42 s) or the law goes unstable
+//! (humanoid38 2.05 s, talos_reduced 1.99 s), before the hand-over; the
+//! static feed-forward leaves the CoM up to 7.5 mm behind the reference
+//! (humanoid38) as the shift decelerates. A hand-over by the swing load
+//! during the shift (blends starting at 0.12–0.30 of the weight, done
+//! at 0.10–0.20) fell earlier on all three (1.61–2.41 s, a sole sliding
+//! under the single law), and so did (earlier measurement) an inset
+//! stance load point ([`INSET`] 0.5). A 3 s shift with the static feed-forward reached the
+//! hand-over only on lower_body16 and fell there; the dynamic feed-forward
+//! with a 2 s shift fell at 0.80 s on humanoid38.
 //!
-//! **Completed:** no fall (the swing foot exempt from 2.0 s to 4.05 s) and
-//! at the end the CoM within [`super::scenario::COM_TOL`] of nominal and
-//! ‖θ̇‖∞ < [`super::scenario::JOINT_RATE_TOL`].
+//! **Measured now** (`tauforge simulate CONFIG --scenario contact-switch`):
+//! the shift and the hand-over pass on all three robots, the single law
+//! lifts the swing foot (max lift 3.4 and 3.0 cm on humanoid38 and
+//! talos_reduced, the 2 cm reference overshot; peak CoM error over the run
+//! 6.0 and 1.9 mm), but none completes: humanoid38's swing foot oscillates
+//! in the air up to 13 cm from its start (period ≈ 0.8 s, lightly damped;
+//! probably the single law balancing with the free leg) and lands 10.8 cm
+//! off (fall at 5.85 s); talos_reduced's lands 8 mm off on its inner edge and slides as
+//! it reloads (6.07 s); lower_body16 tilts 30° during the lift (4.21 s, the
+//! swing foot 17 cm up). With the stance-ankle factor 30 instead of 100
+//! talos_reduced completes (final CoM error 2.1 mm, ‖θ̇‖∞ 0.002 rad/s,
+//! touchdown 6.4 mm off) but humanoid38 falls at the hand-over (3.84 s)
+//! and its single-support entry does not hold its pose (above); 20, 40,
+//! 50, 70, 150 and 300 complete none.
+//!
+//! **Completed:** no fall (the swing foot exempt from the lift to 0.05 s
+//! after the touch-down) and at the end the CoM within
+//! [`super::scenario::COM_TOL`] of nominal and ‖θ̇‖∞ <
+//! [`super::scenario::JOINT_RATE_TOL`].
 
 use super::feedforward::{distributed_feedforward, inverse_dynamics_feedforward};
 use super::integrator::{SimError, SimOptions};
@@ -57,21 +94,29 @@ use serde::Serialize;
 
 /// Swing-foot lift (m).
 pub const LIFT_HEIGHT: f64 = 0.02;
-const SHIFT: f64 = 2.0;
-/// Hold at the end of the shift (double-support gains, the swing foot
-/// unloaded by the feed-forward) before the single-support gains take over.
+/// Weight-shift duration (s): 2.0 fell in the shift on all three robots
+/// (module doc), 3.0 reaches the hand-over.
+const SHIFT: f64 = 3.0;
+/// Hand-over (s) at the end of the shift: the gains blend from the double-
+/// to the single-support entry while the swing foot's floor share
+/// ([`SWING_FLOOR`]) goes to zero (module doc).
 const HOLD: f64 = 0.3;
-const T_LIFT: f64 = SETTLE + SHIFT + HOLD;
-/// The swing foot's share of the weight below which the hand-over from the
-/// double- to the single-support gains starts (complete at share 0); 0: no
-/// blend, the hand-over at the lift (0.10 measured worse, module doc).
-const HANDOVER_SHARE: f64 = 0.0;
+const T_SHIFT_END: f64 = SETTLE + SHIFT;
+const T_LIFT: f64 = T_SHIFT_END + HOLD;
 /// The stance load point's inset as a fraction of the stance sole's extent
 /// toward the swing sole (0.5 measured worse, module doc).
 const INSET: f64 = 0.0;
 /// The swing foot's least share of the weight under the double-support law
-/// (0.15 measured: the same falls, lower_body16's at 2.55 s).
+/// (0.15 measured: the same falls, lower_body16's at 2.55 s), released to
+/// zero over the hand-over.
 const SWING_FLOOR: f64 = 0.08;
+/// Factor on the torque weight r of the stance foot's ankle joints (the two
+/// joints nearest its sole) in the designs of the run: with 1 the
+/// single-support entry does not hold its own nominal pose (the stance
+/// ankle saturates and the foot chatters on the compliant ground: slid 1 cm
+/// in 0.09 s on lower_body16, CoP on the edge at 0.85 s on humanoid38);
+/// 30 holds it 3 s on lower_body16, 100 on both (measured, module doc).
+pub const STANCE_ANKLE_R: f64 = 100.0;
 const T_DOWN: f64 = T_LIFT + 1.5;
 const T_BACK: f64 = T_DOWN + 0.5;
 const T_END: f64 = T_BACK + SHIFT + 1.5;
@@ -112,19 +157,44 @@ pub fn single_support_pose(model: &Model, c: &Controller) -> Result<Vec<f64>, St
     solve_pose(model, &e.q0, &Targets { feet: f0.clone(), base_z: None, com_xy: Some([a[0], a[1]]), upright: true })
 }
 
-/// `cfg` with a single-support set and pose on entry 0's anchor, if it has
-/// none (see the module doc); `c` is `cfg`'s design.
-pub fn single_support_config(cfg: &Config, model: &Model, c: &Controller) -> Result<Option<Config>, String> {
-    if single_entry(c).is_some() {
-        return Ok(None);
+/// The two joints nearest the sole frame of contact `contact` (its ankle).
+fn ankle_joints(model: &Model, c: &Controller, contact: usize) -> Vec<String> {
+    let frame = c.resolved.contacts[contact].contact.frame();
+    let mut out = Vec::new();
+    let mut b = model.frames.get(frame).and_then(|f| f.body);
+    while let Some(i) = b {
+        let body = &model.bodies[i];
+        if out.len() == 2 || body.kind == JointKind::FreeFlyer {
+            break;
+        }
+        if body.mimic.is_none() && body.kind.nv() == 1 {
+            out.push(body.joint_name.clone());
+        }
+        b = body.parent;
     }
+    out
+}
+
+/// The config of the run: `cfg` with the stance ankle's torque weight
+/// ([`STANCE_ANKLE_R`]) and, if it has none, a single-support set and pose
+/// on entry 0's anchor (module doc); `c` is `cfg`'s design. Design it for
+/// the run (always `Some`; an `Option` for the callers' fallback).
+pub fn single_support_config(cfg: &Config, model: &Model, c: &Controller) -> Result<Option<Config>, String> {
     let e = c.schedule.entries.first().ok_or("empty gain table")?;
-    let anchor = c.resolved.contacts[c.resolved.sets[e.set].1[0]].name.clone();
-    let q = single_support_pose(model, c)?;
+    let anchor_idx = *c.resolved.sets.get(e.set).and_then(|s| s.1.first()).ok_or("the first entry's set has no contact")?;
     let mut out = cfg.clone();
-    out.contact_sets.push(ContactSetSpec { name: "single".into(), contacts: vec![anchor] });
-    out.poses.push(PoseSpec { name: "single_stand".into(), set: "single".into(), schedule: 0.0, joints: joint_map(model, &q)? });
     out.reduced.clear();
+    let spec = out.controller.as_mut().ok_or("no [controller] table")?;
+    let rj = spec.r_joints.get_or_insert_with(Default::default);
+    for j in ankle_joints(model, c, anchor_idx) {
+        *rj.entry(j).or_insert(1.0) *= STANCE_ANKLE_R;
+    }
+    if single_entry(c).is_none() {
+        let anchor = c.resolved.contacts[anchor_idx].name.clone();
+        let q = single_support_pose(model, c)?;
+        out.contact_sets.push(ContactSetSpec { name: "single".into(), contacts: vec![anchor] });
+        out.poses.push(PoseSpec { name: "single_stand".into(), set: "single".into(), schedule: 0.0, joints: joint_map(model, &q)? });
+    }
     Ok(Some(out))
 }
 
@@ -193,36 +263,50 @@ impl ContactSwitch {
         let cs = &c.schedule.set_contacts[c.schedule.entries[self.single].set];
         let sw = self.swing;
         let inset = self.inset;
-        let mut blend = |s: f64, sd: f64| -> Result<RefState, String> {
+        // The shift's feed-forward is the inverse dynamics of the
+        // reference with its velocity and acceleration (the static one
+        // left the CoM 7 mm behind the reference on humanoid38 as the
+        // shift decelerated, while the swing foot unloaded).
+        let mut blend = |s: f64, sd: f64, sdd: f64, w: f64| -> Result<RefState, String> {
             let (q, dq) = self.shift.at(model, s);
-            let z = vec![0.0; model.nv];
-            let share = swing_share(model, &q, cd, sw, inset).max(SWING_FLOOR);
+            let curv = self.shift.curvature(model, s);
+            let v: Vec<f64> = dq.iter().map(|x| x * sd).collect();
+            let a: Vec<f64> = dq.iter().zip(&curv).map(|(x, c)| c * sd * sd + x * sdd).collect();
+            let share = swing_share(model, &q, cd, sw, inset).max(SWING_FLOOR * (1.0 - w));
             let tau_ff = if share > 0.0 {
                 let shares: Vec<f64> = (0..cd.len()).map(|k| if k == sw { share } else { 1.0 - share }).collect();
-                distributed_feedforward(model, ws, &q, &z, &z, cd, &shares)?
+                distributed_feedforward(model, ws, &q, &v, &a, cd, &shares)?
             } else {
-                inverse_dynamics_feedforward(model, ws, &q, &z, &z, cs)?
+                inverse_dynamics_feedforward(model, ws, &q, &v, &a, cs)?
             };
-            // Hand-over by the swing foot's load: the double-support gains
-            // while it carries more than HANDOVER_SHARE of the weight, the
-            // single-support ones once it carries none, blended between (a
-            // nearly unloaded foot rolls on its edge under the double-support
-            // law, which assumes it fixed).
-            let w = if share >= HANDOVER_SHARE { 0.0 } else { min_jerk(HANDOVER_SHARE - share, 0.0, HANDOVER_SHARE).0 };
-            Ok(RefState { q, v: dq.iter().map(|x| x * sd).collect(), schedule: w, gains: Gains::Blend(self.double, self.single), tau_ff: Some(tau_ff) })
+            Ok(RefState { q, v, schedule: w, gains: Gains::Blend(self.double, self.single), tau_ff: Some(tau_ff) })
+        };
+        // s̈ of the minimum-jerk progress.
+        let sdd = |t: f64, t0: f64, p: f64| -> f64 {
+            let u = (t - t0) / p;
+            if u > 0.0 && u < 1.0 { 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / (p * p) } else { 0.0 }
         };
         if t < T_LIFT {
+            // Hand-over in time over HOLD, once the CoM is above the
+            // stance sole (a hand-over by the swing load during the shift,
+            // 0.10–0.30 of the weight, fell earlier: module doc).
             let (s, sd) = min_jerk(t, SETTLE, SHIFT);
-            blend(s, sd)
+            blend(s, sd, sdd(t, SETTLE, SHIFT), min_jerk(t, T_SHIFT_END, HOLD).0)
         } else if t < T_BACK {
             let (u, ud) = min_jerk(t, T_LIFT, 0.5);
             let (w, wd) = min_jerk(t, T_DOWN, 0.5);
             let (h, hd) = (LIFT_HEIGHT * (u - w), LIFT_HEIGHT * (ud - wd));
             let (q, dq) = self.lift.at(model, h);
-            Ok(RefState { q, v: dq.iter().map(|x| x * hd).collect(), schedule: 0.0, gains: Gains::Fixed(self.single), tau_ff: None })
+            // The stance foot's static inverse dynamics of the lift pose
+            // (the table's τ₀ is that of the single-support entry's own pose).
+            let z = vec![0.0; model.nv];
+            let tau_ff = inverse_dynamics_feedforward(model, ws, &q, &z, &z, cs)?;
+            Ok(RefState { q, v: dq.iter().map(|x| x * hd).collect(), schedule: 0.0, gains: Gains::Fixed(self.single), tau_ff: Some(tau_ff) })
         } else {
+            // Back: the double-support gains return over HOLD after the
+            // touch-down, the swing foot reloaded from the floor share.
             let (s, sd) = min_jerk(t, T_BACK, SHIFT);
-            blend(1.0 - s, -sd)
+            blend(1.0 - s, -sd, -sdd(t, T_BACK, SHIFT), 1.0 - min_jerk(t, T_BACK, HOLD).0)
         }
     }
 }
@@ -419,10 +503,10 @@ mod tests {
 
     /// lower_body16 has its own left-support set; humanoid38 gets one.
     /// Both switch double → single (swing foot up) → double. Ignored: it
-    /// does not complete yet. Measured with the force-distributed weight
-    /// shift: the swing foot, down to 5 % of the weight, pivots on its toe
-    /// corner and slides 1 cm (lower_body16 at 2.42 s) or the robot goes
-    /// unstable as it rolls (humanoid38 at 2.05 s), before the hand-over.
+    /// does not complete yet. Measured (module doc): both pass the shift
+    /// and the hand-over; humanoid38's swing foot oscillates in the air and
+    /// lands 10.8 cm off (5.85 s), lower_body16 tilts 30° during the lift
+    /// (4.21 s).
     #[test]
     #[ignore]
     fn contact_switch_double_single_double() {
@@ -433,6 +517,32 @@ mod tests {
             println!("{name}: {r:?}");
             assert!(r.completed, "{name}: {r:?}");
             assert!(r.max_lift > 0.5 * LIFT_HEIGHT, "{name}: the swing foot did not lift: {r:?}");
+        }
+    }
+
+    /// The single-support entry of the run, started at its own q₀ at rest
+    /// with the stance foot only, holds it for 3 s under its own gains and
+    /// τ₀: no fall, CoM within 1 mm. With the stance ankle's torque weight
+    /// at 1 (no [`STANCE_ANKLE_R`]) it falls on both robots (measured: the
+    /// ankle saturates, the foot chatters and slides or its CoP sits on
+    /// the edge, within 0.09 s on lower_body16, 0.85 s on humanoid38).
+    #[test]
+    fn contact_switch_single_support_entry_holds_its_pose() {
+        for name in ["lower_body16", "humanoid38"] {
+            let (model, c) = design_with_single_support(name);
+            let cs = ContactSwitch::prepare(&model, &c).unwrap();
+            let k = cs.single;
+            let e = &c.schedule.entries[k];
+            let feet = feet_of(&c, e.set).unwrap();
+            assert_eq!(feet.len(), 1, "{name}");
+            let r0 = RefState { q: e.q0.clone(), v: vec![0.0; model.nv], schedule: 0.0, gains: Gains::Fixed(k), tau_ff: None };
+            let mut pol = Tracking::new(&model, &c.schedule, 0.0, 1e-3, Box::new(move |_| Ok(r0.clone())));
+            let mut r = run_tracking(&model, e.q0.clone(), feet, SimOptions::default(), 3.0, &mut pol, |_| vec![false], |_| {}).unwrap();
+            let (c1, c0) = (r.sim.com(), com_of(&model, &e.q0));
+            let drift = ((c1[0] - c0[0]).powi(2) + (c1[1] - c0[1]).powi(2) + (c1[2] - c0[2]).powi(2)).sqrt();
+            println!("{name}: fall {:?}, CoM drift {:.3} mm", r.fall, drift * 1e3);
+            assert!(r.fall.is_none(), "{name}: {:?}", r.fall);
+            assert!(drift < 1e-3, "{name}: CoM drift {:.3} mm", drift * 1e3);
         }
     }
 }
