@@ -42,6 +42,8 @@ pub struct ConstrainedDynamics {
     pub nle: DVector<f64>,
     /// Numerical rank of J_c M⁻¹ J_cᵀ.
     pub rank: usize,
+    /// The pseudo-inverse `(J_c M⁻¹ J_cᵀ)⁺` (m×m) used for J̄_c.
+    pub lambda_pinv: DMatrix<f64>,
 }
 
 /// Why the constrained dynamics could not be formed.
@@ -98,7 +100,7 @@ pub fn constrained_dynamics(
     if phi_mat.iter().chain(phi_vec.iter()).any(|x| !x.is_finite()) {
         return Err(ConstrainedError::NonFinite);
     }
-    Ok(ConstrainedDynamics { phi_mat, phi_vec, mass_matrix: m, mass_inv: minv, jc, drift, nle, rank })
+    Ok(ConstrainedDynamics { phi_mat, phi_vec, mass_matrix: m, mass_inv: minv, jc, drift, nle, rank, lambda_pinv })
 }
 
 impl ConstrainedDynamics {
@@ -112,5 +114,20 @@ impl ConstrainedDynamics {
             st[off + k] = *t;
         }
         &self.phi_mat * st + &self.phi_vec
+    }
+
+    /// The contact force `f_c` (m, on the robot, in J_c's rows) that goes
+    /// with θ̈ = Φ Sᵀ τ + φ: from eq. (2), `θ̈ = M⁻¹(Sᵀτ + J_cᵀf_c − Cθ̇ − g)`,
+    /// and eq. (4), `J_cθ̈ + J̇_cθ̇ = 0`,
+    /// `f_c = −(J_c M⁻¹ J_cᵀ)⁺ (J̇_cθ̇ + J_c M⁻¹ (Sᵀτ − Cθ̇ − g))`
+    /// (the minimum-norm force for redundant contacts).
+    pub fn force(&self, tau: &[f64]) -> DVector<f64> {
+        let nv = self.phi_vec.len();
+        let off = nv - tau.len();
+        let mut st = -&self.nle;
+        for (k, t) in tau.iter().enumerate() {
+            st[off + k] += *t;
+        }
+        -(&self.lambda_pinv * (&self.drift + &self.jc * (&self.mass_inv * st)))
     }
 }
