@@ -224,6 +224,104 @@ pub fn lqr_sampled(
     })
 }
 
+/// [`lqr_sampled`] for the cost `∫ xᵀQx + 2xᵀNu + uᵀRu dt` with a cross
+/// term `N` (n×m), e.g. a cost `‖Cx + Du‖²_W` on an output (`N = CᵀWD`).
+/// The standard change of variables `u = ū − Fx`, `F = R⁻¹Nᵀ`, removes it:
+/// `A' = A − BF`, `Q' = Q − NR⁻¹Nᵀ` (PSD when the joint cost
+/// `[[Q, N], [Nᵀ, R]]` is), and the design on `(A', B, Q', R)` gives `K̄`,
+/// so `K = K̄ + F` (continuous: `K = R⁻¹(BᵀX + Nᵀ)`). For
+/// [`SampledDesign::Dare`] the change is made on the ZOH-sampled pair
+/// (`A_d' = A_d − B_dF`, `Q_d' = Q'dt`, `R_d = R dt`, the rectangle rule
+/// of [`SampledDesign::Dare`] with `N_d = N dt`), which is exact for that
+/// sampled cost. The sampled check `ρ(A_d − B_dK) < 1` and the diagnostics
+/// are on the original `(A, B)` with the total `K`. `N = 0` is exactly
+/// [`lqr_sampled`].
+pub fn lqr_sampled_cross(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    n: &DMatrix<f64>,
+    dt: f64,
+    method: SampledDesign,
+) -> Result<SampledLqr, ControlError> {
+    if n.shape() != (a.nrows(), b.ncols()) {
+        return Err(ControlError::DimensionMismatch {
+            what: "N",
+            expected: (a.nrows(), b.ncols()),
+            got: n.shape(),
+        });
+    }
+    if n.iter().all(|&x| x == 0.0) {
+        return lqr_sampled(a, b, q, r, dt, method);
+    }
+    let chol = r
+        .clone()
+        .cholesky()
+        .ok_or_else(|| ControlError::NoStabilizingSolution("R is not positive definite".into()))?;
+    let f = chol.solve(&n.transpose());
+    let qp = q - n * &f;
+    let qp = (&qp + qp.transpose()) * 0.5;
+    let (a_d, b_d) = zoh(a, b, dt)?;
+    let (k, x, residual_rel, continuous, cond_a) = match method {
+        SampledDesign::ContinuousChecked => {
+            let ap = a - b * &f;
+            let d = lqr_continuous(&ap, b, &qp, r)?;
+            let k = &d.k + &f;
+            let eig = eigenvalues("A − BK", &(a - b * &k))?;
+            let (cond_a, cond_a_nonzero) = condition_numbers(a)?;
+            let full = LqrDesign {
+                closed_loop_max_real: eig.iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max),
+                fastest_pole: eig.iter().map(|l| l.norm()).fold(0.0, f64::max),
+                closed_loop_eigenvalues: eig,
+                k: k.clone(),
+                x: d.x.clone(),
+                cond_a,
+                cond_a_nonzero,
+                residual_rel: d.residual_rel,
+            };
+            (k, d.x, d.residual_rel, Some(full), cond_a)
+        }
+        SampledDesign::Dare => {
+            let adp = &a_d - &b_d * &f;
+            let sol = solve_dare(&adp, &b_d, &(&qp * dt), &(r * dt))?;
+            (
+                &sol.k + &f,
+                sol.x,
+                sol.residual_rel,
+                None,
+                condition_numbers(a)?.0,
+            )
+        }
+    };
+    let rho = spectral_radius(&(&a_d - &b_d * &k))?;
+    if !(rho < 1.0) {
+        return Err(ControlError::SampledUnstable {
+            spectral_radius: rho,
+        });
+    }
+    let fastest = match &continuous {
+        Some(d) => d.fastest_pole,
+        None => eigenvalues("A − BK", &(a - b * &k))?
+            .iter()
+            .map(|l| l.norm())
+            .fold(0.0, f64::max),
+    };
+    Ok(SampledLqr {
+        method,
+        dt,
+        k,
+        x,
+        a_d,
+        b_d,
+        spectral_radius: rho,
+        residual_rel,
+        continuous,
+        fastest_pole_dt: fastest * dt,
+        cond_a,
+    })
+}
+
 /// `(σ_max/σ_min, σ_max/σ_min,nonzero)` of a square matrix by the Jacobi
 /// SVD ([`super::svd`]); see [`LqrDesign::cond_a_nonzero`] for the second.
 pub fn condition_numbers(a: &DMatrix<f64>) -> Result<(f64, f64), ControlError> {
@@ -254,6 +352,81 @@ pub fn condition_numbers(a: &DMatrix<f64>) -> Result<(f64, f64), ControlError> {
 mod tests {
     use super::*;
     use crate::control::testutil::*;
+
+    #[test]
+    fn lqr_sampled_cross_term() {
+        // A random unstable plant and a cost ‖Cx + Du‖² + xᵀQx + uᵀRu.
+        let mut g = rng(7);
+        let (n, m, p) = (6, 2, 3);
+        let a = rand_mat(&mut g, n, n);
+        let b = rand_mat(&mut g, n, m);
+        let c = rand_mat(&mut g, p, n);
+        let d = rand_mat(&mut g, p, m);
+        let q0 = DMatrix::identity(n, n);
+        let r0 = DMatrix::identity(m, m) * 0.5;
+        let q = &q0 + c.transpose() * &c;
+        let r = &r0 + d.transpose() * &d;
+        let nx = c.transpose() * &d;
+        let dt = 1e-3;
+        let s =
+            lqr_sampled_cross(&a, &b, &q, &r, &nx, dt, SampledDesign::ContinuousChecked).unwrap();
+        // The CARE with a cross term: AᵀX + XA − (XB + N)R⁻¹(BᵀX + Nᵀ) + Q = 0,
+        // K = R⁻¹(BᵀX + Nᵀ).
+        let x = &s.x;
+        let xb_n = x * &b + &nx;
+        let rinv = r.clone().try_inverse().unwrap();
+        let res = a.transpose() * x + x * &a - &xb_n * &rinv * xb_n.transpose() + &q;
+        println!(
+            "cross CARE residual {:.3e}, ρ {:.6}",
+            res.norm() / q.norm(),
+            s.spectral_radius
+        );
+        assert!(res.norm() < 1e-9 * (q.norm() + x.norm()), "{}", res.norm());
+        assert!((&s.k - &rinv * xb_n.transpose()).norm() < 1e-9 * s.k.norm());
+        let cl = s.continuous.as_ref().unwrap();
+        assert!(cl.closed_loop_max_real < 0.0 && s.spectral_radius < 1.0);
+        assert_eq!(cl.k, s.k);
+        // Dropping N changes the gain (the test can tell the two apart).
+        let s0 = lqr_sampled(&a, &b, &q, &r, dt, SampledDesign::ContinuousChecked).unwrap();
+        assert!((&s.k - &s0.k).norm() > 1e-3 * s.k.norm());
+        // N = 0 is exactly lqr_sampled.
+        let z = lqr_sampled_cross(
+            &a,
+            &b,
+            &q,
+            &r,
+            &(&nx * 0.0),
+            dt,
+            SampledDesign::ContinuousChecked,
+        )
+        .unwrap();
+        assert_eq!(z.k, s0.k);
+        // The discrete design with N_d = N dt satisfies the DARE with a cross term:
+        // X = A_dᵀXA_d − (A_dᵀXB_d + N_d)(R_d + B_dᵀXB_d)⁻¹(B_dᵀXA_d + N_dᵀ) + Q_d.
+        let sd = lqr_sampled_cross(&a, &b, &q, &r, &nx, dt, SampledDesign::Dare).unwrap();
+        let (ad, bd, xd) = (&sd.a_d, &sd.b_d, &sd.x);
+        let g1 = ad.transpose() * xd * bd + &nx * dt;
+        let h = (&r * dt + bd.transpose() * xd * bd).try_inverse().unwrap();
+        let resd = ad.transpose() * xd * ad - &g1 * &h * g1.transpose() + &q * dt - xd;
+        println!(
+            "cross DARE residual {:.3e}, ‖K_d − K_c‖/‖K_c‖ {:.3e}",
+            resd.norm() / xd.norm(),
+            (&sd.k - &s.k).norm() / s.k.norm()
+        );
+        assert!(resd.norm() < 1e-9 * xd.norm(), "{}", resd.norm());
+        assert!((&sd.k - &h * g1.transpose()).norm() < 1e-8 * sd.k.norm());
+        assert!((&sd.k - &s.k).norm() < 1e-2 * s.k.norm());
+        assert!(lqr_sampled_cross(
+            &a,
+            &b,
+            &q,
+            &r,
+            &DMatrix::zeros(n, m + 1),
+            dt,
+            SampledDesign::Dare
+        )
+        .is_err());
+    }
 
     #[test]
     fn lqr_double_integrator_poles() {

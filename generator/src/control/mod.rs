@@ -19,11 +19,12 @@
 //! | [`discretize`] | `expm` by scaling and squaring with Padé 13 (Higham 2005), ZOH, spectra |
 //! | [`realization`] | orthogonal controllability staircase (Kalman decomposition) |
 //! | [`svd`] | one-sided Jacobi SVD (rank decisions, condition numbers) |
-//! | [`lqr`] | continuous and sampled LQR design with diagnostics |
+//! | [`lqr`] | continuous and sampled LQR design with diagnostics (and a state–input cross term) |
 //! | [`linearize`] | nominal pose, feed-forward `τ₀`, eq. (8)–(12) by central differences, projection eq. (13)–(14) |
 //! | [`nominal`] | nominal pose with every contact flat: anchor placement + damped Gauss–Newton IK of the other legs |
 //! | [`cop`] | centre of pressure of each flat contact from the static wrench, support-polygon check |
 //! | [`costs`] | task-space cost `TᵀQ̂T` (eqs. (17)–(18)) and the LQR-momentum cost (eqs. (19)–(27)) |
+//! | [`wrench`] | linearized contact wrench `Δf_c ≈ Cx + Du` and the cost on the sole moments / tangential forces (`Q += CᵀWC`, `R += DᵀWD`, cross term `N`) |
 //! | [`design`] | the whole-body pipeline: linearize, project, realize, LQR |
 //!
 //! No function panics on bad input; all return [`ControlError`].
@@ -48,6 +49,7 @@ pub mod linearize;
 pub mod law;
 pub mod heatmap;
 pub mod lqr;
+pub mod wrench;
 pub mod lyapunov;
 pub mod nominal;
 pub mod realization;
@@ -64,8 +66,8 @@ pub use dare::{solve_dare, DareSolution};
 pub use discretize::{eigenvalues, expm, spectral_radius, zoh};
 pub use error::ControlError;
 pub use lqr::{
-    condition_numbers, lqr_continuous, lqr_continuous_reduced, lqr_sampled, LqrDesign,
-    ReducedLqrDesign, SampledDesign, SampledLqr,
+    condition_numbers, lqr_continuous, lqr_continuous_reduced, lqr_sampled, lqr_sampled_cross,
+    LqrDesign, ReducedLqrDesign, SampledDesign, SampledLqr,
 };
 pub use lyapunov::{solve_continuous_lyapunov, solve_discrete_lyapunov};
 pub use realization::{
