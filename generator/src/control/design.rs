@@ -19,10 +19,12 @@ use super::linearize::{
     LinearizeError, Projection, DEFAULT_EPSILON,
 };
 use super::lqr::{
-    condition_numbers, lqr_continuous, lqr_sampled, LqrDesign, SampledDesign, SampledLqr,
+    condition_numbers, lqr_continuous, lqr_sampled, lqr_sampled_cross, LqrDesign, SampledDesign,
+    SampledLqr,
 };
 use super::realization::{controllable_subspace, RankTolerance, Realization};
 use super::svd::singular_values;
+use super::wrench::{linearize_wrench, wrench_cost, WrenchCost, WrenchWeights};
 use crate::engine::contact::Contact;
 use crate::engine::data::Data;
 use crate::model::Model;
@@ -83,6 +85,11 @@ pub struct DesignOptions {
     /// order, for the centre-of-pressure report
     /// ([`WholeBodyLqr::cop`]); empty to skip it.
     pub soles: Vec<SoleGeometry>,
+    /// Cost on the linearized contact wrench of the flat contacts (sole
+    /// moments and tangential forces, [`super::wrench`]), added to `Q`, `R`
+    /// with the cross term `N`; zero (the default) leaves the design as it
+    /// was. Needs `dt`.
+    pub wrench: WrenchWeights,
 }
 
 impl Default for DesignOptions {
@@ -106,6 +113,7 @@ impl Default for DesignOptions {
             method: SampledDesign::ContinuousChecked,
             rank_tol: RankTolerance::Default,
             soles: Vec::new(),
+            wrench: WrenchWeights::default(),
         }
     }
 }
@@ -120,7 +128,8 @@ pub struct WholeBodyLqr {
     /// Centre of pressure of each flat contact under `τ₀`'s contact wrench
     /// (empty unless [`DesignOptions::soles`] was given).
     pub cop: Vec<CenterOfPressure>,
-    /// The full state cost `Q` (2NV × 2NV) used.
+    /// The full state cost `Q` (2NV × 2NV) used (with the wrench cost's
+    /// `CᵀWC` if any).
     pub q_cost: DMatrix<f64>,
     /// The full-state gain `K` ((NV − 6) × 2NV) on `x = [Δθ; Δθ̇]`:
     /// `K = K_r Vᵀ`, zero on the uncontrollable (constraint-violating)
@@ -132,8 +141,12 @@ pub struct WholeBodyLqr {
     pub projection: Projection,
     /// The minimal realization of the projected pair.
     pub realization: Realization,
-    /// The input cost `R` (NU × NU).
+    /// The input cost `R` (NU × NU) (with the wrench cost's `DᵀWD` if any).
     pub r_cost: DMatrix<f64>,
+    /// The contact-wrench cost ([`DesignOptions::wrench`]) if its weights
+    /// are not zero; its cross term `N` (full state) enters the design as
+    /// `VᵀN` on the realization.
+    pub wrench: Option<WrenchCost>,
     /// The gain method used.
     pub method: SampledDesign,
     /// The gain on the realization, `K_r` (`k = K_r Vᵀ`).
@@ -309,6 +322,12 @@ pub fn design_lqr(
         }
         StateCost::Momentum(w) => w.validate()?,
     }
+    opts.wrench.validate()?;
+    if !opts.wrench.is_zero() && opts.dt.is_none() {
+        return Err(LinearizeError::InvalidArgument(
+            "a contact-wrench cost (q_cop, q_slide) needs a sampling period dt".into(),
+        ));
+    }
     for (what, w) in positive {
         if !(w > 0.0 && w.is_finite()) {
             return Err(LinearizeError::InvalidArgument(format!(
@@ -354,21 +373,45 @@ pub fn design_lqr(
         }
         StateCost::Momentum(w) => momentum_cost(model, q0, w)?.q,
     };
-    let r = DMatrix::identity(nu, nu) * opts.r;
+    let mut r = DMatrix::identity(nu, nu) * opts.r;
+    let wrench = if opts.wrench.is_zero() {
+        None
+    } else {
+        let wl = linearize_wrench(model, &mut data, q0, &v0, &tau0, contacts, opts.epsilon)?;
+        Some(wrench_cost(&wl, contacts, &opts.wrench)?)
+    };
+    let mut q = q;
+    if let Some(w) = &wrench {
+        q += &w.q;
+        r += &w.r;
+    }
     let v = &realization.basis;
+    // The realized state is z = Vᵀx (x = Vz on the controllable part), so
+    // the cost maps as Q: VᵀQV and the cross term as N: VᵀN.
     let q_r = v.transpose() * &q * v;
     let q_r = (&q_r + q_r.transpose()) * 0.5;
     let t5 = Instant::now();
     let (reduced, sampled) = match opts.dt {
         Some(dt) => {
-            let s = lqr_sampled(
-                &realization.a_r,
-                &realization.b_r,
-                &q_r,
-                &r,
-                dt,
-                opts.method,
-            )?;
+            let s = match &wrench {
+                None => lqr_sampled(
+                    &realization.a_r,
+                    &realization.b_r,
+                    &q_r,
+                    &r,
+                    dt,
+                    opts.method,
+                )?,
+                Some(w) => lqr_sampled_cross(
+                    &realization.a_r,
+                    &realization.b_r,
+                    &q_r,
+                    &r,
+                    &(v.transpose() * &w.n),
+                    dt,
+                    opts.method,
+                )?,
+            };
             (s.continuous.clone(), Some(s))
         }
         None => (
@@ -435,6 +478,7 @@ pub fn design_lqr(
         sampled_spectral_radius: sampled.as_ref().map(|s| s.spectral_radius),
         reduced,
         r_cost: r,
+        wrench,
         sampled,
         riccati_residual,
         closed_loop_max_real,
@@ -707,6 +751,144 @@ mod tests {
             // Target ≤ 1 s per pose: reported (here and by `tauforge
             // generate`), not asserted; wall-clock tests are noise.
         }
+    }
+
+    /// The sampled closed-loop response of the realization to a push `p`
+    /// (N·s) along the base's x axis, `Δθ̇(0⁺) = Φ₀ e_x p`, over 3 s:
+    /// `(peak max(|τ_x|, |τ_y|) (N·m), ∫ τ_x² + τ_y² dt, ∫ f_x² + f_y² dt)`
+    /// over the flat contacts, with the wrench of the linearization `lin`.
+    fn impulse_wrench(
+        d: &WholeBodyLqr,
+        lin: &super::super::wrench::WrenchLinearization,
+        contacts: &[Contact],
+        p: f64,
+    ) -> (f64, f64, f64) {
+        let nv = d.linearization.phi0.nrows();
+        let mut x = DVector::zeros(2 * nv);
+        x.rows_mut(nv, nv)
+            .copy_from(&(d.linearization.phi0.column(0) * p));
+        let v = &d.realization.basis;
+        let s = d.sampled.as_ref().unwrap();
+        let dt = s.dt;
+        let mut z = v.transpose() * x;
+        let cz = &lin.c * v;
+        let (mut peak, mut moment, mut slide) = (0.0f64, 0.0, 0.0);
+        for _ in 0..(3.0 / dt).round() as usize {
+            let u = -(&d.k_reduced * &z);
+            let f = &cz * &z + &lin.d * &u;
+            let mut off = 0;
+            for c in contacts {
+                if let Contact::Flat6D { .. } = c {
+                    let w = f.rows(off, 6);
+                    peak = peak.max(w[3].abs()).max(w[4].abs());
+                    moment += (w[3] * w[3] + w[4] * w[4]) * dt;
+                    slide += (w[0] * w[0] + w[1] * w[1]) * dt;
+                }
+                off += c.dim();
+            }
+            z = &s.a_d * &z + &s.b_d * &u;
+        }
+        (peak, moment, slide)
+    }
+
+    #[test]
+    fn design_wrench_cost_lowers_the_sole_moment() {
+        let (model, q0, contacts) = double_support();
+        let nv = model.nv;
+        let d0 = design_lqr(&model, &q0, &contacts, &DesignOptions::default()).unwrap();
+        // Zero weights are the default design, bit for bit.
+        let z = DesignOptions {
+            wrench: WrenchWeights {
+                q_cop: 0.0,
+                q_slide: 0.0,
+            },
+            ..Default::default()
+        };
+        let dz = design_lqr(&model, &q0, &contacts, &z).unwrap();
+        assert!(dz.wrench.is_none());
+        assert!(dz
+            .k
+            .iter()
+            .zip(d0.k.iter())
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
+        let mut data = Data::new(&model);
+        let tau0: Vec<f64> = d0.feedforward.tau.iter().copied().collect();
+        let lin = linearize_wrench(
+            &model,
+            &mut data,
+            &q0,
+            &vec![0.0; nv],
+            &tau0,
+            &contacts,
+            DEFAULT_EPSILON,
+        )
+        .unwrap();
+        let r0 = impulse_wrench(&d0, &lin, &contacts, 10.0);
+        println!(
+            "q = 0: peak sole moment {:.3} N·m, ∫τ² {:.3}, ∫f_t² {:.3}",
+            r0.0, r0.1, r0.2
+        );
+        let mut last = r0;
+        for (q_cop, q_slide, method) in [
+            (1e5, 0.0, SampledDesign::ContinuousChecked),
+            (1e7, 0.0, SampledDesign::ContinuousChecked),
+            (1e7, 0.0, SampledDesign::Dare),
+            (0.0, 1e6, SampledDesign::ContinuousChecked),
+        ] {
+            let opts = DesignOptions {
+                wrench: WrenchWeights { q_cop, q_slide },
+                method,
+                ..Default::default()
+            };
+            let d = design_lqr(&model, &q0, &contacts, &opts).unwrap();
+            let r = impulse_wrench(&d, &lin, &contacts, 10.0);
+            println!(
+                "q_cop = {q_cop:e}, q_slide = {q_slide:e} ({method:?}): ‖ΔK‖/‖K‖ = {:.3e}, peak sole moment {:.3} N·m, ∫τ² {:.3}, ∫f_t² {:.3}, ρ(1 kHz) {:.6}, fastest pole {:.3e} rad/s, residual {:.2e}",
+                rel(&d.k, &d0.k),
+                r.0,
+                r.1,
+                r.2,
+                d.sampled_spectral_radius.unwrap(),
+                d.fastest_pole,
+                d.riccati_residual
+            );
+            // Stable at 1 kHz, K still zero on the constraint directions.
+            check(&d, nv, 12);
+            assert!(d.wrench.is_some());
+            if q_slide > 0.0 {
+                assert!(r.2 < r0.2, "∫f_t²: {} ≥ {}", r.2, r0.2);
+                continue;
+            }
+            // The weighted quantity falls with the weight.
+            assert!(r.1 < r0.1, "∫τ²: {} ≥ {}", r.1, r0.1);
+            if method == SampledDesign::ContinuousChecked {
+                assert!(r.1 < last.1, "∫τ²: {} ≥ {}", r.1, last.1);
+                last = r;
+            }
+            // The peak only falls for a heavy weight: the moment that the
+            // velocity gain makes right after the impulse dominates it.
+            if q_cop >= 1e7 {
+                assert!(r.0 < 0.6 * r0.0, "peak: {} vs {}", r.0, r0.0);
+            }
+        }
+        // Negative weights and a wrench cost without dt are errors.
+        let bad = DesignOptions {
+            wrench: WrenchWeights {
+                q_cop: -1.0,
+                q_slide: 0.0,
+            },
+            ..Default::default()
+        };
+        assert!(design_lqr(&model, &q0, &contacts, &bad).is_err());
+        let bad = DesignOptions {
+            wrench: WrenchWeights {
+                q_cop: 1.0,
+                q_slide: 0.0,
+            },
+            dt: None,
+            ..Default::default()
+        };
+        assert!(design_lqr(&model, &q0, &contacts, &bad).is_err());
     }
 
     #[test]

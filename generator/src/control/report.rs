@@ -115,7 +115,7 @@ fn controller_json_base(model: &Model, rc: &ResolvedController, s: &GainSchedule
             let v = &d.realization.basis;
             let q_r = v.transpose() * &d.q_cost * v;
             let q_r = (&q_r + q_r.transpose()) * 0.5;
-            json!({
+            let mut entry = json!({
                 "pose": e.pose,
                 "set": s.sets[e.set],
                 "schedule": e.schedule,
@@ -148,7 +148,13 @@ fn controller_json_base(model: &Model, rc: &ResolvedController, s: &GainSchedule
                     "lambda_max_abs": d.linearization.lambda.amax(),
                     "epsilon": d.linearization.epsilon,
                 },
-            })
+            });
+            // The cross term of a contact-wrench cost (on the realization,
+            // like Q): K = R⁻¹(BᵀX + Nᵀ). Absent without one.
+            if let Some(w) = &d.wrench {
+                entry["N"] = mat(&(v.transpose() * &w.n));
+            }
+            entry
         })
         .collect();
     json!({

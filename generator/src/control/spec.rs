@@ -129,6 +129,15 @@ pub struct ControllerSpec {
     /// `lqr-momentum`: regularization `Q_R` on every `Δθ̇`.
     #[serde(default)]
     pub q_reg_vel: Option<f64>,
+    /// Weight on each flat contact's linearized sole moments `(τ_x, τ_y)`
+    /// divided by the nominal normal force, i.e. the CoP displacement in m
+    /// ([`super::wrench`]); default 0 (no term). Either kind.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub q_cop: Option<f64>,
+    /// Weight on each flat contact's linearized tangential forces
+    /// `(f_x, f_y)` divided by the nominal normal force; default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub q_slide: Option<f64>,
 }
 
 /// `[[reduced]]`: a reduced-model controller (Yamane 2012) about one pose.
@@ -394,6 +403,17 @@ pub fn resolve_with_reduced(
         DesignKind::Continuous => SampledDesign::ContinuousChecked,
         DesignKind::Discrete => SampledDesign::Dare,
     };
+    for (what, w) in [("q_cop", controller.q_cop), ("q_slide", controller.q_slide)] {
+        if let Some(w) = w {
+            if !(w >= 0.0 && w.is_finite()) {
+                return Err(err(el, format!("{what} = {w} must be finite and ≥ 0")));
+            }
+        }
+    }
+    options.wrench = crate::control::wrench::WrenchWeights {
+        q_cop: controller.q_cop.unwrap_or(0.0),
+        q_slide: controller.q_slide.unwrap_or(0.0),
+    };
     options.epsilon = positive(el, "epsilon", controller.epsilon, options.epsilon)?;
     options.dt = Some(positive(el, "dt", controller.dt, options.dt.unwrap_or(1e-3))?);
     let mut rr: Vec<ResolvedReduced> = Vec::new();
@@ -509,5 +529,13 @@ mod tests {
         two[0].corners = vec![[0.0; 3]; 2];
         let e = resolve(&m, &c, &two, &double(), &[pose("p", 0.0, &[])]).unwrap_err();
         assert!(e.reason.contains("3 corners"), "{e}");
+        // The contact-wrench weights: default 0, ≥ 0, either kind.
+        let ok = resolve(&m, &c, &soles(), &double(), &[pose("p", 0.0, &[])]).unwrap();
+        assert!(ok.options.wrench.is_zero());
+        let w = ControllerSpec { q_cop: Some(1e4), q_slide: Some(2.0), ..c.clone() };
+        let ok = resolve(&m, &w, &soles(), &double(), &[pose("p", 0.0, &[])]).unwrap();
+        assert_eq!((ok.options.wrench.q_cop, ok.options.wrench.q_slide), (1e4, 2.0));
+        let e = resolve(&m, &ControllerSpec { q_slide: Some(-1.0), ..c.clone() }, &soles(), &double(), &[pose("p", 0.0, &[])]).unwrap_err();
+        assert!(e.reason.contains("q_slide = -1"), "{e}");
     }
 }
