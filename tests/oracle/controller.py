@@ -78,13 +78,18 @@ def check_file(path, rtol_k, rtol_phi):
     failures = 0
     for e in d["entries"]:
         a, b, q, r, k = (np.array(e[x], dtype=float) for x in ("A", "B", "Q", "R", "K"))
+        # The state-input cross term of a contact-wrench cost (q_cop,
+        # q_slide), present only when set: cost x'Qx + 2x'Nu + u'Ru.
+        n = np.array(e["N"], dtype=float) if "N" in e else np.zeros(b.shape)
         if discrete:
+            # Our DARE samples the cost by the rectangle rule (Q dt, R dt,
+            # N dt); K is invariant to the common scale dt.
             ad, bd = zoh(a, b, dt)
-            x = sl.solve_discrete_are(ad, bd, q, r)
-            k_ref = np.linalg.solve(r + bd.T @ x @ bd, bd.T @ x @ ad)
+            x = sl.solve_discrete_are(ad, bd, q, r, s=n)
+            k_ref = np.linalg.solve(r + bd.T @ x @ bd, bd.T @ x @ ad + n.T)
         else:
-            x = sl.solve_continuous_are(a, b, q, r)
-            k_ref = np.linalg.solve(r, b.T @ x)
+            x = sl.solve_continuous_are(a, b, q, r, s=n)
+            k_ref = np.linalg.solve(r, b.T @ x + n.T)
         err_k = rel(k, k_ref)
         re_max = float(np.max(np.linalg.eigvals(a - b @ k).real))
         ad, bd = zoh(a, b, dt)
