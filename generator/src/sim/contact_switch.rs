@@ -520,6 +520,24 @@ mod tests {
         }
     }
 
+    /// talos_reduced (example-robot-data) completes the switch with its
+    /// example config (`q_slide = 3e6`, the contact-wrench cost); with
+    /// `q_slide = 0` it falls at touch-down (6.07 s, the sole sliding on its
+    /// inner edge, module doc), so the test can fail.
+    #[test]
+    fn contact_switch_talos_reduced_completes() {
+        if std::env::var_os("EXAMPLE_ROBOT_DATA").is_none() {
+            eprintln!("!!!!!!!! EXAMPLE_ROBOT_DATA not set — talos_reduced contact-switch test NOT RUN !!!!!!!!");
+            return;
+        }
+        let (model, c) = design_with_single_support("talos_reduced");
+        let cs = ContactSwitch::prepare(&model, &c).unwrap();
+        let r = run(&model, &c, &cs, SimOptions::default()).unwrap();
+        println!("talos_reduced: {r:?}");
+        assert!(r.completed, "{r:?}");
+        assert!(r.max_lift > 0.5 * LIFT_HEIGHT, "the swing foot did not lift: {r:?}");
+    }
+
     /// The single-support entry of the run, started at its own q₀ at rest
     /// with the stance foot only, holds it for 3 s under its own gains and
     /// τ₀: no fall, CoM within 1 mm. With the stance ankle's torque weight
