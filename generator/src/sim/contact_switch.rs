@@ -76,6 +76,12 @@
 //! and its single-support entry does not hold its pose (above); 20, 40,
 //! 50, 70, 150 and 300 complete none.
 //!
+//! **With the contact-wrench cost** (`q_slide`, [`crate::control::wrench`]):
+//! talos_reduced's example config (`q_slide = 3e6`) completes the switch
+//! (no fall, swing sole up 34.5 mm, peak CoM error 6.9 mm, final 0.5 mm;
+//! test `contact_switch_talos_reduced_completes`); humanoid38 (`5e4`)
+//! still falls at 5.85 s (the swing sole lands 11.8 cm off and slides).
+//!
 //! **Completed:** no fall (the swing foot exempt from the lift to 0.05 s
 //! after the touch-down) and at the end the CoM within
 //! [`super::scenario::COM_TOL`] of nominal and ‖θ̇‖∞ <
