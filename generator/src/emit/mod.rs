@@ -13,6 +13,7 @@ pub mod ir;
 pub mod krate;
 pub mod module;
 pub mod names;
+mod pairs;
 pub mod programs;
 pub mod rust;
 

@@ -27,6 +27,11 @@ pub enum EmitError {
     Syntax(String),
 }
 
+/// Pair levels between two SLP seeds (LLVM's SLP trees stop 12 deep). Of
+/// 7, 10 and 14, 10 gave the fewest callgrind instructions on talos_full_v2
+/// and hyq_no_sensors together.
+const SEED_DEPTH: usize = 10;
+
 /// Values declared per `let [..]: [Real; N];` statement.
 const DECL_CHUNK: usize = 128;
 
@@ -167,12 +172,12 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
         quote!(let [#(#c),*]: [Real; #n];)
     });
     let mut stmts = Vec::with_capacity(p.nodes.len());
-    for i in call_first_order(p) {
-        let op = &p.nodes[i];
-        let x = var(i);
-        let o = |j: usize| operand(p, j, scalar);
-        let e = match *op {
-            Op::Input { .. } | Op::Const(_) => continue,
+    let o = |j: usize| operand(p, j, scalar);
+    // The right-hand side of node `i` (None for inputs, constants and the
+    // two halves of a sincos, which are written as one statement).
+    let expr = |i: usize| -> Option<TokenStream> {
+        Some(match p.nodes[i] {
+            Op::Input { .. } | Op::Const(_) | Op::SinOfSinCos(_) | Op::CosOfSinCos(_) => return None,
             Op::Add(a, b) => {
                 let (a, b) = (o(a), o(b));
                 quote!(#a + #b)
@@ -205,15 +210,41 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
                 let a = o(a);
                 quote!(#cos(#a))
             }
+        })
+    };
+    // Mirrored limbs as 2-lane statements (see `pairs`): each pair is
+    // written as one tuple assignment, and on x86-64 the pairs LLVM's SLP
+    // vectorizer should grow its vector trees from go through a 2-element
+    // `black_box` store, its seed. Per lane a packed SSE2 operation is the
+    // scalar one, so the bits stay the same; elsewhere the tuples compile to
+    // the scalar code. Callgrind, inverse_dynamics on x86-64 (SSE2):
+    // talos_full_v2 and hyq_no_sensors fewer instructions, ur5_robot the same
+    // (README, Benchmarks).
+    let partner = super::pairs::find_pairs(p);
+    let seed = super::pairs::seeds(p, &partner, SEED_DEPTH);
+    for (i, pb) in super::pairs::pair_order(p, &partner, &call_first_order(p)) {
+        if let Some(j) = pb {
+            let (xi, xj) = (var(i), var(j));
+            let (Some(ei), Some(ej)) = (expr(i), expr(j)) else { continue };
+            stmts.push(quote!((#xi, #xj) = (#ei, #ej);));
+            if seed[i] {
+                stmts.push(quote!(#[cfg(target_arch = "x86_64")] core::hint::black_box([#xi, #xj]);));
+            }
+            continue;
+        }
+        match p.nodes[i] {
             Op::SinOfSinCos(a) | Op::CosOfSinCos(a) => {
                 // The first half reached writes both; the second is done.
                 let Some((s, c)) = sincos_of.remove(&a) else { continue };
                 let (s, c, a) = (half(s), half(c), o(a));
                 stmts.push(quote!((#s, #c) = #sincos(#a);));
-                continue;
             }
-        };
-        stmts.push(quote!(#x = #e;));
+            _ => {
+                let Some(e) = expr(i) else { continue };
+                let x = var(i);
+                stmts.push(quote!(#x = #e;));
+            }
+        }
     }
     let mut writes = Vec::new();
     for (a, res) in p.outputs.iter().zip(&p.results) {
