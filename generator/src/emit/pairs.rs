@@ -307,8 +307,9 @@ mod tests {
         Program { name: "f".into(), doc: String::new(), inputs: vec![], outputs: vec![], nodes, results }
     }
 
-    /// Two mirrored chains pair lane by lane; a shared operand stays
-    /// unpaired; the written order is topological.
+    /// Two mirrored chains (two outputs of the same shape) pair lane by
+    /// lane, down to their inputs; a shared operand stays unpaired; the
+    /// written order is topological.
     #[test]
     fn pairs() {
         use Op::*;
@@ -324,10 +325,11 @@ mod tests {
             Add(6, 2),                  // 8  right
             Sub(7, 8),                  // 9  join
         ];
-        let p = prog(nodes, vec![vec![9]]);
+        let p = prog(nodes, vec![vec![9, 7, 8]]);
         let partner = find_pairs(&p);
         assert_eq!(partner[5], Some(6));
         assert_eq!(partner[7], Some(8));
+        assert_eq!(partner[0], Some(1));
         assert_eq!(partner[2], None);
         assert_eq!(partner[9], None);
         let base: Vec<usize> = (0..p.nodes.len()).collect();
@@ -344,8 +346,11 @@ mod tests {
             }
         }
         assert!(seen.iter().all(|&s| s));
-        // Different shapes never pair.
-        let p2 = prog(vec![Input { arg: 0, index: 0 }, Neg(0), Mul(0, 0), Add(1, 2)], vec![vec![3]]);
+        // Different shapes never pair, and neither does a node with one
+        // of its own operands.
+        let p2 = prog(vec![Input { arg: 0, index: 0 }, Neg(0), Mul(0, 0), Add(1, 2)], vec![vec![3, 1, 2]]);
         assert!(find_pairs(&p2).iter().all(|q| q.is_none()));
+        let p3 = prog(vec![Input { arg: 0, index: 0 }, Neg(0), Neg(1)], vec![vec![1, 2]]);
+        assert!(find_pairs(&p3).iter().all(|q| q.is_none()));
     }
 }
