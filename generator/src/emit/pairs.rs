@@ -5,12 +5,13 @@
 //!
 //! Mirrored limbs (left and right legs and arms, four legs) trace to
 //! subgraphs that are the same up to constants and which inputs they read.
-//! Two nodes are paired when their operand trees, unfolded, have the same
-//! shape (operation kinds, inputs by argument, constants by position, not
-//! value) and size; pairing then descends into their operands, lane by
-//! lane. Equal unfolded size makes the paired graph acyclic: a node's
-//! unfolded tree is strictly larger than any of its operands', so no pair
-//! can depend on itself through other pairs.
+//! Two output elements whose operand trees, unfolded, have nearly the same
+//! size (within 10 %) are taken as the roots of two such subgraphs and
+//! followed down lane by lane, pairing nodes of the same operation whose
+//! sizes are close too; then nodes whose operands are pairs (or constants,
+//! or one node read by both lanes) pair bottom-up. A pair that would depend
+//! on itself, directly or through other pairs, is split again
+//! (`break_cycles`), so the written order stays topological.
 //!
 //! Only additions, subtractions, multiplications, divisions and negations
 //! are paired (library calls are not vectorized anyway). Pairing never
@@ -22,14 +23,14 @@ use super::ir::{Op, Program};
 /// For each node, its partner (`None` if unpaired). Symmetric.
 pub(crate) fn find_pairs(p: &Program) -> Vec<Option<usize>> {
     let n = p.nodes.len();
-    // Shape hash and unfolded size of every node's operand tree. Additions
-    // and subtractions hash alike: a mirrored limb often has `a + c` where
-    // the other has `a - c`, and what lies below still pairs.
-    let mut hash = vec![0u64; n];
+    // Unfolded size of every node's operand tree, and a class of its
+    // operation in which additions and subtractions are alike: a mirrored
+    // limb often has `a + c` where the other has `a - c`, and what lies
+    // below still pairs.
     let mut size = vec![0u64; n];
     let mut class = vec![0u64; n];
     for (i, op) in p.nodes.iter().enumerate() {
-        let kind = match *op {
+        class[i] = match *op {
             Op::Input { arg, .. } => 1 + 16 * arg as u64,
             Op::Const(_) => 2,
             Op::Add(..) | Op::Sub(..) => 3,
@@ -42,15 +43,7 @@ pub(crate) fn find_pairs(p: &Program) -> Vec<Option<usize>> {
             Op::SinOfSinCos(..) => 11,
             Op::CosOfSinCos(..) => 12,
         };
-        let mut h = mix(kind);
-        let mut s = 1u64;
-        for a in op.operands() {
-            h = mix(h ^ hash[a].rotate_left(17));
-            s = s.saturating_add(size[a]);
-        }
-        hash[i] = h;
-        size[i] = s;
-        class[i] = kind;
+        size[i] = op.operands().fold(1u64, |s, a| s.saturating_add(size[a]));
     }
     let kind = |i: usize| std::mem::discriminant(&p.nodes[i]);
     let pairable = |i: usize| matches!(p.nodes[i], Op::Add(..) | Op::Sub(..) | Op::Mul(..) | Op::Div(..) | Op::Neg(..));
@@ -93,7 +86,7 @@ pub(crate) fn find_pairs(p: &Program) -> Vec<Option<usize>> {
     }
     stack.reverse();
     let mut seen = std::collections::BTreeSet::new();
-    // Deterministic: roots in (hash, size) order, then depth first.
+    // Deterministic: roots in output order, then depth first.
     while let Some((a, b)) = stack.pop() {
         if !seen.insert((a, b)) {
             continue;
@@ -241,14 +234,6 @@ fn break_cycles(p: &Program, partner: &mut [Option<usize>]) {
             }
         }
     }
-}
-
-/// splitmix64's finaliser: a deterministic 64-bit mix.
-fn mix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
 }
 
 /// The order statements are written in: a topological order of the graph
