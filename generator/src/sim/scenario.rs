@@ -524,17 +524,14 @@ pub(crate) mod tests {
     /// own q₀ at rest, holds it unpushed for 2 s under its own LQR: no fall,
     /// CoM within 1 mm of q₀'s, ‖θ̇‖∞ < [`JOINT_RATE_TOL`] at the end.
     ///
-    /// Known failure, not fixed: `squat_0.6` falls 0.12 s in (r_sole slides
-    /// 10 mm), its static equilibrium fine (CoP −36 mm in each sole, every
-    /// corner loaded, τ₀ ≤ 32 N·m); an ankle-roll oscillation against the
-    /// compliant sole grows from 0.07 s (ankle-roll gains 90 N·m/rad and
-    /// 27 N·m·s/rad vs 50 and 14 standing). Not joint limits (falls with
-    /// them off), not dt (0.25 ms falls), not 1 kHz sampling (2 kHz falls
-    /// later). It holds with contact damping 10⁴ (or k = 4·10⁶, d = 10⁴)
-    /// per corner, but 7.5·10³ and 10⁴ make
-    /// `pose_change_humanoid38_stand_to_squat` (ID feed-forward) fall, so
-    /// the default stays 5·10³ until the design accounts for the contact.
-    #[ignore = "squat_0.6 falls while settling; see the doc comment"]
+    /// `squat_0.6` held only once the example config weights both ankle
+    /// rolls' torques ×30 (`r_joints`). With r = 1 on them it fell 0.318 s
+    /// in (r_sole lifted −11.6 mm / slid 28.7 mm, ‖θ̇‖∞ 384 rad/s): an
+    /// ankle-roll oscillation against the compliant sole (k = 10⁶ N/m,
+    /// d = 5·10³ N·s/m per corner) growing from 0.07 s, which the design,
+    /// rigid-contact, does not see. ×1.5 already holds; measured with ×30:
+    /// CoM drift 0.34 / 0.30 / 0.22 mm (stand / squat_0.3 / squat_0.6),
+    /// ‖θ̇‖∞ ≤ 4.6·10⁻⁵ rad/s at 2 s.
     #[test]
     fn scenario_every_table_entry_holds_its_pose_unpushed_2s() {
         let (model, c) = setup();
