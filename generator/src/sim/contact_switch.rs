@@ -80,7 +80,12 @@
 //! talos_reduced's example config (`q_slide = 3e6`) completes the switch
 //! (no fall, swing sole up 34.5 mm, peak CoM error 6.9 mm, final 0.5 mm;
 //! test `contact_switch_talos_reduced_completes`); humanoid38 (`5e4`)
-//! still falls at 5.85 s (the swing sole lands 11.8 cm off and slides).
+//! still falls at 5.85 s (the swing sole lands 11.8 cm off and slides;
+//! 12.0 cm with the ankle-roll weight ×30 in `r_joints`; measured also
+//! with the whole config's `q_slide` = 3e5, 1e6 (13.2, 12.8 cm), `q_vel`
+//! = 0.03, 0.1 (12.0 cm) and the swing hip/knee torque weights (every
+//! pose) ×0.1 (12.6 cm), all falling at 5.85 s; `q_slide` = 3e6 falls at
+//! 3.56 s, swing hip/knee ×10 at 5.20 s).
 //!
 //! **Completed:** no fall (the swing foot exempt from the lift to 0.05 s
 //! after the touch-down) and at the end the CoM within
