@@ -85,7 +85,12 @@
 //! with the whole config's `q_slide` = 3e5, 1e6 (13.2, 12.8 cm), `q_vel`
 //! = 0.03, 0.1 (12.0 cm) and the swing hip/knee torque weights (every
 //! pose) ×0.1 (12.6 cm), all falling at 5.85 s; `q_slide` = 3e6 falls at
-//! 3.56 s, swing hip/knee ×10 at 5.20 s).
+//! 3.56 s, swing hip/knee ×10 at 5.20 s). `TAUFORGE_SWITCH_TRACE=1`
+//! (×30 config): the swing sole's horizontal offset from its start is
+//! 1.4 mm at the lift (3.8 s), 23 mm at 3.9 s, 119 mm at 4.2 s, back to
+//! 10 mm at 4.6 s, 113 mm at 4.9 s, 9 mm at 5.4 s, 113 mm at the
+//! touch-down (5.8 s), with the CoM's x error swinging ±3.5 mm
+//! with it: the oscillation starts at the lift, before the hold.
 //!
 //! **Completed:** no fall (the swing foot exempt from the lift to 0.05 s
 //! after the touch-down) and at the end the CoM within
