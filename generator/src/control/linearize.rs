@@ -28,7 +28,7 @@ use super::svd::left_singular;
 use super::ControlError;
 use crate::engine::configuration::rot_to_quat;
 use crate::engine::configuration::{integrate, log_so3};
-use crate::engine::constrained::{constrained_dynamics, ConstrainedError};
+use crate::engine::constrained::{constrained_dynamics, ConstrainedDynamics, ConstrainedError};
 use crate::engine::contact::Contact;
 use crate::engine::data::Data;
 use crate::engine::kinematics::{forward_kinematics, frame_placement};
@@ -392,27 +392,8 @@ pub fn linearize(
         )));
     }
     let nv = model.nv;
-    let mut gamma = DMatrix::zeros(nv, nv);
-    let mut lambda = DMatrix::zeros(nv, nv);
-    let mut dq = vec![0.0; nv];
-    let mut vp = v0.to_vec();
-    let inv2e = 0.5 / epsilon;
-    for i in 0..nv {
-        dq[i] = epsilon;
-        let qp = integrate(model, q0, &dq);
-        dq[i] = -epsilon;
-        let qm = integrate(model, q0, &dq);
-        dq[i] = 0.0;
-        let fp = constrained_dynamics(model, data, &qp, v0, contacts)?.forward(tau0);
-        let fm = constrained_dynamics(model, data, &qm, v0, contacts)?.forward(tau0);
-        gamma.set_column(i, &((fp - fm) * inv2e));
-        vp[i] = v0[i] + epsilon;
-        let fp = constrained_dynamics(model, data, q0, &vp, contacts)?.forward(tau0);
-        vp[i] = v0[i] - epsilon;
-        let fm = constrained_dynamics(model, data, q0, &vp, contacts)?.forward(tau0);
-        vp[i] = v0[i];
-        lambda.set_column(i, &((fp - fm) * inv2e));
-    }
+    let (gamma, lambda) =
+        central_differences(model, data, q0, v0, contacts, epsilon, nv, |cd| cd.forward(tau0))?;
     let cd0 = constrained_dynamics(model, data, q0, v0, contacts)?;
     let phi0 = (&cd0.phi_mat + cd0.phi_mat.transpose()) * 0.5;
     let n2 = 2 * nv;
@@ -435,6 +416,46 @@ pub fn linearize(
         phi0_rank_expected: nv - cd0.rank,
         epsilon,
     })
+}
+
+/// Central differences, with step `epsilon`, of `g(constrained dynamics at
+/// (q, v))` (`rows` entries) about `(q₀, v₀)`: `(∂g/∂q, ∂g/∂v)`, each
+/// `rows × NV`, the `q` directions on the manifold (`q₀ ⊕ ±ε eᵢ`, eq. (30)).
+/// Shared by [`linearize`] (`g` = θ̈, eqs. (10)–(11)) and
+/// [`super::wrench::linearize_wrench`] (`g` = the contact force).
+pub(crate) fn central_differences(
+    model: &Model,
+    data: &mut Data<f64>,
+    q0: &[f64],
+    v0: &[f64],
+    contacts: &[Contact],
+    epsilon: f64,
+    rows: usize,
+    g: impl Fn(&ConstrainedDynamics) -> DVector<f64>,
+) -> Result<(DMatrix<f64>, DMatrix<f64>), LinearizeError> {
+    let nv = model.nv;
+    let mut d_q = DMatrix::zeros(rows, nv);
+    let mut d_v = DMatrix::zeros(rows, nv);
+    let mut dq = vec![0.0; nv];
+    let mut vp = v0.to_vec();
+    let inv2e = 0.5 / epsilon;
+    for i in 0..nv {
+        dq[i] = epsilon;
+        let qp = integrate(model, q0, &dq);
+        dq[i] = -epsilon;
+        let qm = integrate(model, q0, &dq);
+        dq[i] = 0.0;
+        let fp = g(&constrained_dynamics(model, data, &qp, v0, contacts)?);
+        let fm = g(&constrained_dynamics(model, data, &qm, v0, contacts)?);
+        d_q.set_column(i, &((fp - fm) * inv2e));
+        vp[i] = v0[i] + epsilon;
+        let fp = g(&constrained_dynamics(model, data, q0, &vp, contacts)?);
+        vp[i] = v0[i] - epsilon;
+        let fm = g(&constrained_dynamics(model, data, q0, &vp, contacts)?);
+        vp[i] = v0[i];
+        d_v.set_column(i, &((fp - fm) * inv2e));
+    }
+    Ok((d_q, d_v))
 }
 
 /// Result of [`kinetic_energy_projection`]: eqs. (13)–(14).

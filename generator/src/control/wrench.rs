@@ -26,8 +26,7 @@
 //! `(CᵀWC, DᵀWD, N = CᵀWD)`, added to the `Q`, `R` and cross term of the
 //! LQR ([`super::lqr::lqr_sampled_cross`]).
 
-use super::linearize::{check_q, floating_base, LinearizeError};
-use crate::engine::configuration::integrate;
+use super::linearize::{central_differences, check_q, floating_base, LinearizeError};
 use crate::engine::constrained::{constrained_dynamics, ConstrainedError};
 use crate::engine::contact::Contact;
 use crate::engine::data::Data;
@@ -125,26 +124,10 @@ pub fn linearize_wrench(
     let cd0 = constrained_dynamics(model, data, q0, v0, contacts)?;
     let f0 = cd0.force(tau0);
     let m = f0.len();
+    let (c_q, c_v) = central_differences(model, data, q0, v0, contacts, epsilon, m, |cd| cd.force(tau0))?;
     let mut c = DMatrix::zeros(m, 2 * nv);
-    let mut dq = vec![0.0; nv];
-    let mut vp = v0.to_vec();
-    let inv2e = 0.5 / epsilon;
-    for i in 0..nv {
-        dq[i] = epsilon;
-        let qp = integrate(model, q0, &dq);
-        dq[i] = -epsilon;
-        let qm = integrate(model, q0, &dq);
-        dq[i] = 0.0;
-        let fp = constrained_dynamics(model, data, &qp, v0, contacts)?.force(tau0);
-        let fm = constrained_dynamics(model, data, &qm, v0, contacts)?.force(tau0);
-        c.set_column(i, &((fp - fm) * inv2e));
-        vp[i] = v0[i] + epsilon;
-        let fp = constrained_dynamics(model, data, q0, &vp, contacts)?.force(tau0);
-        vp[i] = v0[i] - epsilon;
-        let fm = constrained_dynamics(model, data, q0, &vp, contacts)?.force(tau0);
-        vp[i] = v0[i];
-        c.set_column(nv + i, &((fp - fm) * inv2e));
-    }
+    c.columns_mut(0, nv).copy_from(&c_q);
+    c.columns_mut(nv, nv).copy_from(&c_v);
     // D = −Λ⁺ J_c M⁻¹ Sᵀ: the columns of M⁻¹ of the actuated joints.
     let jm = &cd0.jc * cd0.mass_inv.columns(nv - nu, nu);
     let d = -(&cd0.lambda_pinv * jm);
