@@ -196,32 +196,7 @@ pub fn lqr_sampled(
             )
         }
     };
-    let rho = spectral_radius(&(&a_d - &b_d * &k))?;
-    if !(rho < 1.0) {
-        return Err(ControlError::SampledUnstable {
-            spectral_radius: rho,
-        });
-    }
-    let fastest = match &continuous {
-        Some(d) => d.fastest_pole,
-        None => eigenvalues("A − BK", &(a - b * &k))?
-            .iter()
-            .map(|l| l.norm())
-            .fold(0.0, f64::max),
-    };
-    Ok(SampledLqr {
-        method,
-        dt,
-        k,
-        x,
-        a_d,
-        b_d,
-        spectral_radius: rho,
-        residual_rel,
-        continuous,
-        fastest_pole_dt: fastest * dt,
-        cond_a,
-    })
+    sampled_checked(a, b, a_d, b_d, dt, method, SampledGain { k, x, residual_rel, continuous, cond_a })
 }
 
 /// [`lqr_sampled`] for the cost `∫ xᵀQx + 2xᵀNu + uᵀRu dt` with a cross
@@ -294,6 +269,32 @@ pub fn lqr_sampled_cross(
             )
         }
     };
+    sampled_checked(a, b, a_d, b_d, dt, method, SampledGain { k, x, residual_rel, continuous, cond_a })
+}
+
+/// A sampled design's gain before its check: what [`lqr_sampled`] and
+/// [`lqr_sampled_cross`] hand to [`sampled_checked`].
+struct SampledGain {
+    k: DMatrix<f64>,
+    x: DMatrix<f64>,
+    residual_rel: f64,
+    continuous: Option<LqrDesign>,
+    cond_a: f64,
+}
+
+/// The sampled check `ρ(A_d − B_dK) < 1` ([`ControlError::SampledUnstable`]
+/// otherwise) and the fastest closed-loop pole of `(A, B)` with the total
+/// gain, shared by both sampled designs.
+fn sampled_checked(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    a_d: DMatrix<f64>,
+    b_d: DMatrix<f64>,
+    dt: f64,
+    method: SampledDesign,
+    g: SampledGain,
+) -> Result<SampledLqr, ControlError> {
+    let SampledGain { k, x, residual_rel, continuous, cond_a } = g;
     let rho = spectral_radius(&(&a_d - &b_d * &k))?;
     if !(rho < 1.0) {
         return Err(ControlError::SampledUnstable {
