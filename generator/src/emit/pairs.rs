@@ -52,7 +52,6 @@ pub(crate) fn find_pairs(p: &Program) -> Vec<Option<usize>> {
     //    (in output order) are the roots of two mirrored subgraphs; follow
     //    them down lane by lane. Nodes that differ in operation are not
     //    paired, but their operands still are.
-    // Sizes within `tol` % of each other, same kind of operation.
     // Unfolded sizes within 10 % of each other, same kind of operation: a
     // constant that is zero on one side only (an inertia product, an
     // offset) makes mirrored trees differ slightly.
