@@ -21,16 +21,44 @@ pub const MAT3_IDENTITY: Mat3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.
 /// `R = Rz(yaw) · Ry(pitch) · Rx(roll)` (urdfdom's and Pinocchio's convention).
 ///
 /// `rpy = [0, 0, 0]` gives the identity exactly, which the engine relies on
-/// to skip identity placements.
+/// to skip identity placements, and quarter turns give exact 0 and ±1
+/// ([`quarter_turn_sin_cos`]).
 pub fn rpy_to_rot(rpy: [f64; 3]) -> Mat3 {
-    let (sr, cr) = (libm::sin(rpy[0]), libm::cos(rpy[0]));
-    let (sp, cp) = (libm::sin(rpy[1]), libm::cos(rpy[1]));
-    let (sy, cy) = (libm::sin(rpy[2]), libm::cos(rpy[2]));
+    let (sr, cr) = quarter_turn_sin_cos(rpy[0]);
+    let (sp, cp) = quarter_turn_sin_cos(rpy[1]);
+    let (sy, cy) = quarter_turn_sin_cos(rpy[2]);
     [
         [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
         [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
         [-sp, cp * sr, cp * cr],
     ]
+}
+
+/// How close (rad) a URDF angle must be to a multiple of π/2 to count as
+/// that multiple. URDFs write π/2 with 11 or 12 decimals (`1.57079632679`
+/// is 4.9e-12 short), so `cos` comes out as 4.9e-12 instead of 0.
+pub const QUARTER_TURN_TOL: f64 = 1e-11;
+
+/// `(sin a, cos a)`, with exact 0 and ±1 when `a` is within
+/// [`QUARTER_TURN_TOL`] of a multiple of π/2.
+///
+/// Why: a rotation by a quarter turn (or the product of two that cancel,
+/// as Talos' wrist frames are) is then an exact signed permutation, and the
+/// engine and the generated code skip its zero products (a 1e-12 entry is a
+/// full multiplication for every vector it rotates). A deviation from
+/// Pinocchio, which keeps the residuals: the model moves by < 1e-11 rad.
+pub fn quarter_turn_sin_cos(a: f64) -> (f64, f64) {
+    let k = libm::round(a / core::f64::consts::FRAC_PI_2);
+    if (a - k * core::f64::consts::FRAC_PI_2).abs() <= QUARTER_TURN_TOL && k.abs() < 1e6 {
+        match (k as i64).rem_euclid(4) {
+            0 => (0.0, 1.0),
+            1 => (1.0, 0.0),
+            2 => (0.0, -1.0),
+            _ => (-1.0, 0.0),
+        }
+    } else {
+        (libm::sin(a), libm::cos(a))
+    }
 }
 
 /// `a · b`.
@@ -400,6 +428,41 @@ pub(crate) fn congruence6(x: &Mat6, a: &Mat6) -> Mat6 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Angles within 1e-11 rad of a multiple of π/2 give exact 0 and ±1
+    /// (as URDFs write them: 11 decimals, either sign, past a full turn);
+    /// anything farther off keeps libm's values, bit for bit.
+    #[test]
+    fn quarter_turn_sin_cos() {
+        use core::f64::consts::{FRAC_PI_2, PI};
+        let exact = [
+            (0.0, (0.0, 1.0)),
+            (1.57079632679, (1.0, 0.0)),
+            (FRAC_PI_2, (1.0, 0.0)),
+            (3.14159265359, (0.0, -1.0)),
+            (PI, (0.0, -1.0)),
+            (-1.57079632679, (-1.0, 0.0)),
+            (4.71238898038, (-1.0, 0.0)),
+            (-4.71238898038, (1.0, 0.0)),
+            (2.0 * PI, (0.0, 1.0)),
+            (5.0 * FRAC_PI_2, (1.0, 0.0)),
+        ];
+        for (a, (s, c)) in exact {
+            let (gs, gc) = super::quarter_turn_sin_cos(a);
+            assert_eq!((gs.to_bits(), gc.to_bits()), (s.to_bits(), c.to_bits()), "angle {a}");
+        }
+        // 1.5708 is 3.7e-6 off π/2 and 1.570796325 1.8e-9 off: real angles.
+        for a in [1.5708, 1.570796325, FRAC_PI_2 + 2e-11, 0.3, -2.0, 1e7 * FRAC_PI_2] {
+            let (gs, gc) = super::quarter_turn_sin_cos(a);
+            assert_eq!((gs.to_bits(), gc.to_bits()), (libm::sin(a).to_bits(), libm::cos(a).to_bits()), "angle {a}");
+        }
+        // Two wrist frames that cancel (Talos: yaw −3π/2 then +3π/2) make
+        // the exact identity, and a half turn an exact signed permutation.
+        let r = mat_mul(&rpy_to_rot([0.0, 0.0, -4.71238898038]), &rpy_to_rot([0.0, 0.0, 4.71238898038]));
+        assert_eq!(r, MAT3_IDENTITY);
+        let r = mat_mul(&rpy_to_rot([0.0, 0.0, -1.57079632679]), &rpy_to_rot([0.0, 0.0, -1.57079632679]));
+        assert_eq!(r, [[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]);
+    }
 
     fn close(a: f64, b: f64, tol: f64) -> bool {
         (a - b).abs() <= tol
