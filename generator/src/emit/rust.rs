@@ -251,17 +251,17 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
         let an = format_ident!("{}", a.name);
         let vals: Vec<TokenStream> = res.iter().map(|&i| operand(p, i, scalar)).collect();
         match a.shape {
-            // One element at a time, through `black_box` (the identity):
-            // the consecutive stores of a whole-array write are where
-            // LLVM's SLP vectorizer (on at opt-level 3) seeds the 2-lane
-            // vector trees it then grows back through the arithmetic, with
-            // a shuffle per lane change, which costs more than it saves on
-            // this code (callgrind, inverse_dynamics: talos_full_v2 −7 %,
-            // hyq_no_sensors −22 %, ur5_robot +4 %).
+            // One element at a time, plain stores. (Until the quarter-turn
+            // rule made Talos' two arms trace alike, each went through
+            // `black_box`, so LLVM's SLP vectorizer would not seed vector
+            // trees at these consecutive stores: then talos_full_v2 −7 %.
+            // Now the plain stores are fewer instructions on callgrind,
+            // inverse_dynamics: talos_full_v2 14,754 → 14,662, ur5_robot
+            // 1,436 → 1,401, hyq_no_sensors 3,766 → 3,787.)
             Shape::Vector(_) => {
                 for (k, v) in vals.iter().enumerate() {
                     let k = proc_macro2::Literal::usize_unsuffixed(k);
-                    writes.push(quote!(#an[#k] = core::hint::black_box(#v);));
+                    writes.push(quote!(#an[#k] = #v;));
                 }
             }
             Shape::Matrix { rows, cols } => {

@@ -287,8 +287,8 @@ pub fn inverse_dynamics(
     x236 = x234 - x235;
     x237 = x233 + x236;
     x238 = x38 + x237;
-    tau[0] = core::hint::black_box(x238);
-    tau[1] = core::hint::black_box(x218);
+    tau[0] = x238;
+    tau[1] = x218;
 }
 /// Nonlinear effects C(q, v)·v + g(q) (RNEA with a = 0).
 ///
@@ -501,8 +501,8 @@ pub fn nonlinear_effects(q: &[Real; NQ], v: &[Real; NV], out: &mut [Real; NV]) {
     x217 = x215 - x216;
     x218 = x214 + x217;
     x219 = x218 - x30;
-    out[0] = core::hint::black_box(x219);
-    out[1] = core::hint::black_box(x199);
+    out[0] = x219;
+    out[1] = x199;
 }
 /// Generalized gravity g(q) (RNEA with v = a = 0).
 ///
@@ -618,8 +618,8 @@ pub fn gravity(q: &[Real; NQ], out: &mut [Real; NV]) {
     x120 = x118 - x119;
     x121 = x117 + x120;
     x122 = x121 - x23;
-    out[0] = core::hint::black_box(x122);
-    out[1] = core::hint::black_box(x102);
+    out[0] = x122;
+    out[1] = x102;
 }
 /// Joint-space mass matrix M(q) (CRBA), symmetric, both triangles written.
 ///
@@ -825,9 +825,9 @@ pub fn center_of_mass(q: &[Real; NQ], out: &mut [Real; 3]) {
     x104 = x90 / 1.4;
     (x105, x106) = (x101 / 1.4, x102 / 1.4);
     #[cfg(target_arch = "x86_64")] core::hint::black_box([x105, x106]);
-    out[0] = core::hint::black_box(x104);
-    out[1] = core::hint::black_box(x105);
-    out[2] = core::hint::black_box(x106);
+    out[0] = x104;
+    out[1] = x105;
+    out[2] = x106;
 }
 /// Centroidal momentum matrix A_G(q) (Orin et al.): h_G = A_G·v.
 ///
@@ -1231,9 +1231,9 @@ pub fn frame_placement_tip(
     (x106, x107) = (x98 + x104, x102 + x105);
     #[cfg(target_arch = "x86_64")] core::hint::black_box([x106, x107]);
     *rot = [[x37, x42, x48], [x79, x82, x85], [x88, x91, x94]];
-    trans[0] = core::hint::black_box(x103);
-    trans[1] = core::hint::black_box(x106);
-    trans[2] = core::hint::black_box(x107);
+    trans[0] = x103;
+    trans[1] = x106;
+    trans[2] = x107;
 }
 /// World placement of frame number `frame` (see [`frame`]): writes
 /// the rotation (row-major) and translation and returns `true`, or

@@ -523,15 +523,15 @@ pub fn inverse_dynamics(
     x462 = x109 + x457;
     x463 = x110 + x458;
     x464 = x106 + x454;
-    tau[0] = core::hint::black_box(x459);
-    tau[1] = core::hint::black_box(x460);
-    tau[2] = core::hint::black_box(x461);
-    tau[3] = core::hint::black_box(x462);
-    tau[4] = core::hint::black_box(x463);
-    tau[5] = core::hint::black_box(x464);
-    tau[6] = core::hint::black_box(x441);
-    tau[7] = core::hint::black_box(x407);
-    tau[8] = core::hint::black_box(x390);
+    tau[0] = x459;
+    tau[1] = x460;
+    tau[2] = x461;
+    tau[3] = x462;
+    tau[4] = x463;
+    tau[5] = x464;
+    tau[6] = x441;
+    tau[7] = x407;
+    tau[8] = x390;
 }
 /// Nonlinear effects C(q, v)·v + g(q) (RNEA with a = 0).
 ///
@@ -950,15 +950,15 @@ pub fn nonlinear_effects(q: &[Real; NQ], v: &[Real; NV], out: &mut [Real; NV]) {
     x416 = x87 + x411;
     x417 = x88 + x412;
     x418 = x84 + x408;
-    out[0] = core::hint::black_box(x413);
-    out[1] = core::hint::black_box(x414);
-    out[2] = core::hint::black_box(x415);
-    out[3] = core::hint::black_box(x416);
-    out[4] = core::hint::black_box(x417);
-    out[5] = core::hint::black_box(x418);
-    out[6] = core::hint::black_box(x395);
-    out[7] = core::hint::black_box(x361);
-    out[8] = core::hint::black_box(x344);
+    out[0] = x413;
+    out[1] = x414;
+    out[2] = x415;
+    out[3] = x416;
+    out[4] = x417;
+    out[5] = x418;
+    out[6] = x395;
+    out[7] = x361;
+    out[8] = x344;
 }
 /// Generalized gravity g(q) (RNEA with v = a = 0).
 ///
@@ -1109,15 +1109,15 @@ pub fn gravity(q: &[Real; NQ], out: &mut [Real; NV]) {
     x147 = x38 + x126;
     x149 = x144 - x40;
     x150 = x41 + x145;
-    out[0] = core::hint::black_box(x146);
-    out[1] = core::hint::black_box(x147);
-    out[2] = core::hint::black_box(x148);
-    out[3] = core::hint::black_box(x149);
-    out[4] = core::hint::black_box(x150);
-    out[5] = core::hint::black_box(x141);
-    out[6] = core::hint::black_box(x129);
-    out[7] = core::hint::black_box(x95);
-    out[8] = core::hint::black_box(x81);
+    out[0] = x146;
+    out[1] = x147;
+    out[2] = x148;
+    out[3] = x149;
+    out[4] = x150;
+    out[5] = x141;
+    out[6] = x129;
+    out[7] = x95;
+    out[8] = x81;
 }
 /// Joint-space mass matrix M(q) (CRBA), symmetric, both triangles written.
 ///
@@ -1499,9 +1499,9 @@ pub fn center_of_mass(q: &[Real; NQ], out: &mut [Real; 3]) {
     (x174, x175) = (x170 / 4.0, x171 / 4.0);
     #[cfg(target_arch = "x86_64")] core::hint::black_box([x174, x175]);
     x176 = x172 / 4.0;
-    out[0] = core::hint::black_box(x174);
-    out[1] = core::hint::black_box(x175);
-    out[2] = core::hint::black_box(x176);
+    out[0] = x174;
+    out[1] = x175;
+    out[2] = x176;
 }
 /// Centroidal momentum matrix A_G(q) (Orin et al.): h_G = A_G·v.
 ///
@@ -2404,9 +2404,9 @@ pub fn frame_placement_foot(
     #[cfg(target_arch = "x86_64")] core::hint::black_box([x134, x135]);
     x136 = x130 + x133;
     *rot = [[x109, x112, x48], [x115, x118, x54], [x121, x124, x60]];
-    trans[0] = core::hint::black_box(x134);
-    trans[1] = core::hint::black_box(x135);
-    trans[2] = core::hint::black_box(x136);
+    trans[0] = x134;
+    trans[1] = x135;
+    trans[2] = x136;
 }
 /// World placement of frame number `frame` (see [`frame`]): writes
 /// the rotation (row-major) and translation and returns `true`, or

@@ -73,7 +73,7 @@ pub fn inverse_dynamics(
     x9 = x1 * 0.0010000000000000009;
     x10 = (-0.5) * x8;
     x11 = x9 + x10;
-    tau[0] = core::hint::black_box(x11);
+    tau[0] = x11;
 }
 /// Nonlinear effects C(q, v)·v + g(q) (RNEA with a = 0).
 ///
@@ -93,7 +93,7 @@ pub fn nonlinear_effects(q: &[Real; NQ], v: &[Real; NV], out: &mut [Real; NV]) {
     (x3, _) = libm::sincos(x0);
     x4 = (-9.81) * x3;
     x5 = (-0.5) * x4;
-    out[0] = core::hint::black_box(x5);
+    out[0] = x5;
 }
 /// Generalized gravity g(q) (RNEA with v = a = 0).
 ///
@@ -111,7 +111,7 @@ pub fn gravity(q: &[Real; NQ], out: &mut [Real; NV]) {
     (x3, _) = libm::sincos(x0);
     x4 = (-9.81) * x3;
     x5 = (-0.5) * x4;
-    out[0] = core::hint::black_box(x5);
+    out[0] = x5;
 }
 /// Joint-space mass matrix M(q) (CRBA), symmetric, both triangles written.
 ///
@@ -144,9 +144,9 @@ pub fn center_of_mass(q: &[Real; NQ], out: &mut [Real; 3]) {
     x6 = (-0.5) * x4;
     x7 = (-0.5) * x5;
     x8 = 1.0 + x7;
-    out[0] = core::hint::black_box(x6);
-    out[1] = core::hint::black_box(0.0);
-    out[2] = core::hint::black_box(x8);
+    out[0] = x6;
+    out[1] = 0.0;
+    out[2] = x8;
 }
 /// Centroidal momentum matrix A_G(q) (Orin et al.): h_G = A_G·v.
 ///
@@ -202,9 +202,9 @@ pub fn frame_placement_tip(
     x8 = (-0.5) * x5;
     x9 = 1.0 + x8;
     *rot = [[x5, 0.0, x4], [0.0, 1.0, 0.0], [x6, 0.0, x5]];
-    trans[0] = core::hint::black_box(x7);
-    trans[1] = core::hint::black_box(0.0);
-    trans[2] = core::hint::black_box(x9);
+    trans[0] = x7;
+    trans[1] = 0.0;
+    trans[2] = x9;
 }
 /// World placement of frame number `frame` (see [`frame`]): writes
 /// the rotation (row-major) and translation and returns `true`, or
