@@ -435,7 +435,7 @@ mod tests {
     #[test]
     fn quarter_turn_sin_cos() {
         use core::f64::consts::{FRAC_PI_2, PI};
-        let exact = [
+        let exact: [(f64, (f64, f64)); 10] = [
             (0.0, (0.0, 1.0)),
             (1.57079632679, (1.0, 0.0)),
             (FRAC_PI_2, (1.0, 0.0)),
