@@ -42,8 +42,8 @@ pub const QUARTER_TURN_TOL: f64 = 1e-11;
 /// `(sin a, cos a)`, with exact 0 and ±1 when `a` is within
 /// [`QUARTER_TURN_TOL`] of a multiple of π/2.
 ///
-/// Why: a rotation by a quarter turn (or the product of two that cancel,
-/// as Talos' wrist frames are) is then an exact signed permutation, and the
+/// Why: a rotation by a quarter turn (or a product of them, as Talos' right
+/// wrist frames are: −π/2 twice) is then an exact signed permutation, and the
 /// engine and the generated code skip its zero products (a 1e-12 entry is a
 /// full multiplication for every vector it rotates). A deviation from
 /// Pinocchio, which keeps the residuals: the model moves by < 1e-11 rad.
@@ -456,8 +456,9 @@ mod tests {
             let (gs, gc) = super::quarter_turn_sin_cos(a);
             assert_eq!((gs.to_bits(), gc.to_bits()), (libm::sin(a).to_bits(), libm::cos(a).to_bits()), "angle {a}");
         }
-        // Two wrist frames that cancel (Talos: yaw −3π/2 then +3π/2) make
-        // the exact identity, and a half turn an exact signed permutation.
+        // Talos' wrist frames: yaw −3π/2 then +3π/2 (left) make the exact
+        // identity (they did before too: cos is even), and −π/2 twice
+        // (right) an exact half turn (before: 9.8e-12 off the diagonal).
         let r = mat_mul(&rpy_to_rot([0.0, 0.0, -4.71238898038]), &rpy_to_rot([0.0, 0.0, 4.71238898038]));
         assert_eq!(r, MAT3_IDENTITY);
         let r = mat_mul(&rpy_to_rot([0.0, 0.0, -1.57079632679]), &rpy_to_rot([0.0, 0.0, -1.57079632679]));
