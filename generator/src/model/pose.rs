@@ -44,8 +44,8 @@ pub const QUARTER_TURN_TOL: f64 = 1e-11;
 ///
 /// Why: a rotation by a quarter turn (or a product of them, as Talos' right
 /// wrist frames are: −π/2 twice) is then an exact signed permutation, and the
-/// engine and the generated code skip its zero products (a 1e-12 entry is a
-/// full multiplication for every vector it rotates). A deviation from
+/// tracer drops its zero products from the generated code (a 1e-12 entry is
+/// a full multiplication for every vector it rotates). A deviation from
 /// Pinocchio, which keeps the residuals: the model moves by < 1e-11 rad.
 pub fn quarter_turn_sin_cos(a: f64) -> (f64, f64) {
     let k = libm::round(a / core::f64::consts::FRAC_PI_2);
