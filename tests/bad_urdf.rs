@@ -25,7 +25,10 @@ fn check(file: &str, opts: LoadOptions, element: &str, line: Option<u32>, reason
     let msg = err.to_string();
     assert!(msg.contains(file), "{file}: message does not name the file: {msg}");
     assert_eq!(err.element, element, "{file}: wrong element in: {msg}");
-    assert!(msg.contains(element), "{file}: message does not name the element: {msg}");
+    assert!(
+        msg.contains(element),
+        "{file}: message does not name the element: {msg}"
+    );
     assert_eq!(err.line, line, "{file}: wrong line in: {msg}");
     assert!(err.reason.contains(reason), "{file}: reason lacks {reason:?}: {msg}");
 }
@@ -35,7 +38,10 @@ fn default() -> LoadOptions {
 }
 
 fn coupled() -> LoadOptions {
-    LoadOptions { couple_mimic: true, ..LoadOptions::default() }
+    LoadOptions {
+        couple_mimic: true,
+        ..LoadOptions::default()
+    }
 }
 
 /// `test_name: "file.urdf", options, "element", line, "reason substring";`
@@ -129,9 +135,15 @@ fn corpus_files() -> Vec<String> {
 fn every_corpus_file_has_a_test() {
     let files = corpus_files();
     let untested: Vec<&String> = files.iter().filter(|f| !CASES.contains(&f.as_str())).collect();
-    assert!(untested.is_empty(), "corpus files without a test in bad_urdf.rs: {untested:?}");
+    assert!(
+        untested.is_empty(),
+        "corpus files without a test in bad_urdf.rs: {untested:?}"
+    );
     let missing: Vec<&&str> = CASES.iter().filter(|c| !files.iter().any(|f| f == *c)).collect();
-    assert!(missing.is_empty(), "tests naming files absent from tests/bad_urdf/: {missing:?}");
+    assert!(
+        missing.is_empty(),
+        "tests naming files absent from tests/bad_urdf/: {missing:?}"
+    );
     let mut seen = std::collections::HashSet::new();
     let dups: Vec<&&str> = CASES.iter().filter(|c| !seen.insert(**c)).collect();
     assert!(dups.is_empty(), "files tested twice: {dups:?}");
@@ -145,6 +157,9 @@ fn every_corpus_file_says_what_is_wrong() {
             Ok(t) => t,
             Err(e) => panic!("{f}: {e}"),
         };
-        assert!(text.starts_with("<!-- "), "{f}: must start with an XML comment saying what is wrong");
+        assert!(
+            text.starts_with("<!-- "),
+            "{f}: must start with an XML comment saying what is wrong"
+        );
     }
 }

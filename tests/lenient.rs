@@ -14,7 +14,10 @@ fn corpus(file: &str) -> PathBuf {
 }
 
 fn lenient() -> LoadOptions {
-    LoadOptions { lenient: true, ..LoadOptions::default() }
+    LoadOptions {
+        lenient: true,
+        ..LoadOptions::default()
+    }
 }
 
 /// Rejected by default with a hint at `--lenient`; loaded leniently with a
@@ -25,13 +28,19 @@ fn waived(file: &str, element: &str, reason: &str) {
         Err(e) => e,
     };
     assert!(err.reason.contains(reason), "{file}: {err}");
-    assert!(err.reason.contains("--lenient"), "{file}: the error does not mention --lenient: {err}");
+    assert!(
+        err.reason.contains("--lenient"),
+        "{file}: the error does not mention --lenient: {err}"
+    );
     let model = match load(corpus(file), &lenient()) {
         Ok(m) => m,
         Err(e) => panic!("{file} not loaded with --lenient: {e}"),
     };
     assert!(
-        model.warnings.iter().any(|w| w.starts_with(element) && w.contains(reason) && w.contains("--lenient")),
+        model
+            .warnings
+            .iter()
+            .any(|w| w.starts_with(element) && w.contains(reason) && w.contains("--lenient")),
         "{file}: no warning on {element} about {reason:?}: {:?}",
         model.warnings
     );
@@ -39,7 +48,11 @@ fn waived(file: &str, element: &str, reason: &str) {
 
 #[test]
 fn lenient_loads_triangle_violation_with_warning() {
-    waived("inertia_triangle.urdf", "link \"arm\" <inertial>", "triangle inequality");
+    waived(
+        "inertia_triangle.urdf",
+        "link \"arm\" <inertial>",
+        "triangle inequality",
+    );
     let m = load(corpus("inertia_triangle.urdf"), &lenient()).expect("lenient load");
     // The tensor is kept as written.
     assert_eq!((m.nq, m.nv, m.nbodies()), (8, 7, 2));
@@ -48,31 +61,61 @@ fn lenient_loads_triangle_violation_with_warning() {
 
 #[test]
 fn lenient_loads_merged_triangle_violation_with_warning() {
-    waived("merged_body_bad_inertia.urdf", "body of joint \"j\"", "merged inertia: the inertia tensor breaks the triangle inequality");
+    waived(
+        "merged_body_bad_inertia.urdf",
+        "body of joint \"j\"",
+        "merged inertia: the inertia tensor breaks the triangle inequality",
+    );
 }
 
 #[test]
 fn lenient_loads_singular_mass_matrices_with_warning() {
-    waived("singular_subtree.urdf", "joint \"wrist\"", "zero inertia about its axis");
-    waived("singular_point_mass_on_axis.urdf", "joint \"spin\"", "zero inertia about its axis");
+    waived(
+        "singular_subtree.urdf",
+        "joint \"wrist\"",
+        "zero inertia about its axis",
+    );
+    waived(
+        "singular_point_mass_on_axis.urdf",
+        "joint \"spin\"",
+        "zero inertia about its axis",
+    );
     waived("singular_prismatic.urdf", "joint \"slide\"", "zero mass");
     waived("singular_coaxial.urdf", "joint \"j1\"", "not resisted");
     waived("massless_floating_base.urdf", "joint \"root_joint\"", "zero total mass");
-    waived("point_mass_floating_base.urdf", "joint \"root_joint\"", "rotation about x is not resisted");
+    waived(
+        "point_mass_floating_base.urdf",
+        "joint \"root_joint\"",
+        "rotation about x is not resisted",
+    );
 }
 
 #[test]
 fn lenient_ignores_uncoupled_mimic_of_unknown_joint() {
-    waived("mimic_unknown_master.urdf", "joint \"right_finger\" <mimic>", "mimics unknown joint \"left_fingr\"");
+    waived(
+        "mimic_unknown_master.urdf",
+        "joint \"right_finger\" <mimic>",
+        "mimics unknown joint \"left_fingr\"",
+    );
     // Coupled, there is nothing to couple to: an error either way.
-    let opts = LoadOptions { couple_mimic: true, ..lenient() };
+    let opts = LoadOptions {
+        couple_mimic: true,
+        ..lenient()
+    };
     let e = load(corpus("mimic_unknown_master.urdf"), &opts).expect_err("coupled mimic of an unknown joint");
-    assert!(e.reason.contains("mimics unknown joint") && !e.reason.contains("--lenient"), "{e}");
+    assert!(
+        e.reason.contains("mimics unknown joint") && !e.reason.contains("--lenient"),
+        "{e}"
+    );
 }
 
 #[test]
 fn lenient_waives_non_psd_inertia() {
-    waived("inertia_not_psd.urdf", "link \"arm\" <inertial>", "not positive semi-definite");
+    waived(
+        "inertia_not_psd.urdf",
+        "link \"arm\" <inertial>",
+        "not positive semi-definite",
+    );
 }
 
 #[test]
@@ -83,7 +126,10 @@ fn lenient_still_rejects_negative_mass() {
                 Ok(_) => panic!("{file} loaded with {opts:?}"),
                 Err(e) => {
                     assert!(e.reason.contains(reason), "{file}: {e}");
-                    assert!(!e.reason.contains("--lenient"), "{file}: --lenient cannot help, yet the error names it: {e}");
+                    assert!(
+                        !e.reason.contains("--lenient"),
+                        "{file}: --lenient cannot help, yet the error names it: {e}"
+                    );
                 }
             }
         }
@@ -95,7 +141,13 @@ fn lenient_flag_reaches_the_emitted_crate() {
     let out = std::env::temp_dir().join(format!("tauforge-lenient-{}", std::process::id()));
     let urdf = corpus("inertia_triangle.urdf");
     let args = |extra: &[&str]| {
-        let mut a = vec!["tauforge".to_string(), "generate".into(), urdf.display().to_string(), "--out".into(), out.display().to_string()];
+        let mut a = vec![
+            "tauforge".to_string(),
+            "generate".into(),
+            urdf.display().to_string(),
+            "--out".into(),
+            out.display().to_string(),
+        ];
         a.extend(extra.iter().map(|s| s.to_string()));
         a
     };
@@ -104,7 +156,10 @@ fn lenient_flag_reaches_the_emitted_crate() {
     tauforge::cli::run(args(&["--lenient"])).expect("generate --lenient");
     let manifest = std::fs::read_to_string(out.join("Cargo.toml")).expect("emitted Cargo.toml");
     let spec = tauforge::verify::Spec::from_manifest(&manifest, &out).expect("spec");
-    assert!(spec.lenient, "lenient not recorded in [package.metadata.tauforge]:\n{manifest}");
+    assert!(
+        spec.lenient,
+        "lenient not recorded in [package.metadata.tauforge]:\n{manifest}"
+    );
     let model = spec.load_model().expect("the test reloads the robot leniently");
     assert!(!model.warnings.is_empty());
     // inspect and eval take the flag too.

@@ -22,9 +22,33 @@ use tauforge::model::{JointKind, Model};
 
 /// (name, path under robots/, floating, Pinocchio RNEA ns, instr, CRBA ns, instr)
 const ROBOTS: &[(&str, &str, bool, f64, f64, f64, f64)] = &[
-    ("talos_full_v2", "talos_data/robots/talos_full_v2.urdf", true, 6650.0, 44230.0, 4280.0, 59871.0),
-    ("hyq_no_sensors", "hyq_description/robots/hyq_no_sensors.urdf", true, 1760.0, 12872.0, 870.0, 12318.0),
-    ("ur5_robot", "ur_description/urdf/ur5_robot.urdf", false, 840.0, 5966.0, 410.0, 5677.0),
+    (
+        "talos_full_v2",
+        "talos_data/robots/talos_full_v2.urdf",
+        true,
+        6650.0,
+        44230.0,
+        4280.0,
+        59871.0,
+    ),
+    (
+        "hyq_no_sensors",
+        "hyq_description/robots/hyq_no_sensors.urdf",
+        true,
+        1760.0,
+        12872.0,
+        870.0,
+        12318.0,
+    ),
+    (
+        "ur5_robot",
+        "ur_description/urdf/ur5_robot.urdf",
+        false,
+        840.0,
+        5966.0,
+        410.0,
+        5677.0,
+    ),
 ];
 
 fn robots_dir() -> Option<PathBuf> {
@@ -33,7 +57,9 @@ fn robots_dir() -> Option<PathBuf> {
     }
     let venv = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../tests/oracle/.venv/lib");
     for entry in std::fs::read_dir(venv).ok()?.flatten() {
-        let p = entry.path().join("site-packages/cmeel.prefix/share/example-robot-data/robots");
+        let p = entry
+            .path()
+            .join("site-packages/cmeel.prefix/share/example-robot-data/robots");
         if p.is_dir() {
             return Some(p);
         }
@@ -93,7 +119,10 @@ fn time_ns(algo: &str, model: &Model, data: &mut Data<f64>, xs: &[(Vec<f64>, Vec
 }
 
 fn load_robot(dir: &std::path::Path, rel: &str, floating: bool) -> Model {
-    let opts = LoadOptions { floating_base: floating, ..LoadOptions::default() };
+    let opts = LoadOptions {
+        floating_base: floating,
+        ..LoadOptions::default()
+    };
     match load(dir.join(rel), &opts) {
         Ok(m) => m,
         Err(e) => {
@@ -124,7 +153,10 @@ fn main() {
         call_loop(algo, &model, &mut data, &xs, n);
         return;
     }
-    println!("{:<16} {:>4} {:>10} {:>10} {:>7} {:>10} {:>10} {:>7}", "robot", "nv", "RNEA ns", "pin ns", "ratio", "CRBA ns", "pin ns", "ratio");
+    println!(
+        "{:<16} {:>4} {:>10} {:>10} {:>7} {:>10} {:>10} {:>7}",
+        "robot", "nv", "RNEA ns", "pin ns", "ratio", "CRBA ns", "pin ns", "ratio"
+    );
     for &(name, rel, floating, p_rnea, _, p_crba, _) in ROBOTS {
         let model = load_robot(&dir, rel, floating);
         let mut data = Data::<f64>::new(&model);

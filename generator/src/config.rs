@@ -16,16 +16,18 @@
 //! and in the crate: `mod robot { include!(concat!(env!("OUT_DIR"), "/humanoid38.rs")); }`
 //! (the crate needs `libm = "0.2"`).
 
+use crate::control::heatmap::write_png;
+use crate::control::report::controller_json_with_reduced;
+use crate::control::schedule::{design_schedule, GainSchedule};
+use crate::control::spec::{
+    resolve_with_reduced, ContactSetSpec, ContactSpec, ControllerSpec, PoseSpec, ReducedSpec, ResolvedController,
+};
+use crate::emit::controller::emit_controller;
 use crate::emit::krate::{cargo_toml, controller_rs, equivalence_rs, lib_rs, reduced_rs, CrateSpec};
 use crate::emit::{module::emit_module, programs, ScalarType};
 use crate::model::urdf::{load, LoadOptions};
 use crate::model::{FrameKind, Model};
-use crate::control::schedule::{design_schedule, GainSchedule};
-use crate::control::spec::{resolve_with_reduced, ContactSetSpec, ContactSpec, ControllerSpec, PoseSpec, ReducedSpec, ResolvedController};
 use crate::reduce::design::{design_reduced_set, ReducedDesign};
-use crate::control::heatmap::write_png;
-use crate::control::report::controller_json_with_reduced;
-use crate::emit::controller::emit_controller;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -177,7 +179,10 @@ fn expand_env(p: &Path, file: &str) -> Result<PathBuf, GenerateError> {
     while let Some(i) = rest.find("${") {
         out.push_str(&rest[..i]);
         let tail = &rest[i + 2..];
-        let j = tail.find('}').ok_or_else(|| GenerateError::Config { file: file.into(), reason: format!("urdf = \"{s}\": unclosed ${{") })?;
+        let j = tail.find('}').ok_or_else(|| GenerateError::Config {
+            file: file.into(),
+            reason: format!("urdf = \"{s}\": unclosed ${{"),
+        })?;
         let var = &tail[..j];
         let val = std::env::var(var).map_err(|_| GenerateError::Config {
             file: file.into(),
@@ -214,8 +219,14 @@ impl Config {
     /// Reads a TOML config; relative paths are taken from its directory.
     pub fn from_toml_file(path: &Path) -> Result<Self, GenerateError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| GenerateError::Io { path: file.clone(), source: e })?;
-        let mut c: Config = toml::from_str(&text).map_err(|e| GenerateError::Config { file: file.clone(), reason: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| GenerateError::Io {
+            path: file.clone(),
+            source: e,
+        })?;
+        let mut c: Config = toml::from_str(&text).map_err(|e| GenerateError::Config {
+            file: file.clone(),
+            reason: e.to_string(),
+        })?;
         c.urdf = expand_env(&c.urdf, &file)?;
         if c.urdf.is_relative() {
             c.urdf = path.parent().unwrap_or(Path::new(".")).join(&c.urdf);
@@ -302,7 +313,9 @@ impl Config {
                 })
                 .collect();
         }
-        let links: Vec<usize> = (0..model.frames.len()).filter(|&k| model.frames[k].kind == FrameKind::Link).collect();
+        let links: Vec<usize> = (0..model.frames.len())
+            .filter(|&k| model.frames[k].kind == FrameKind::Link)
+            .collect();
         let feet: Vec<usize> = links
             .iter()
             .copied()
@@ -338,8 +351,16 @@ impl Config {
     /// The package / module name.
     pub fn package_name(&self, model: &Model) -> String {
         let raw = self.name.clone().unwrap_or_else(|| model.name.clone());
-        let mut s: String =
-            raw.chars().map(|c| if c.is_ascii_alphanumeric() { c.to_ascii_lowercase() } else { '_' }).collect();
+        let mut s: String = raw
+            .chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() {
+                    c.to_ascii_lowercase()
+                } else {
+                    '_'
+                }
+            })
+            .collect();
         if s.is_empty() || s.starts_with(|c: char| c.is_ascii_digit()) {
             s.insert_str(0, "robot_");
         }
@@ -362,13 +383,29 @@ impl Config {
             return Ok(None);
         };
         let file = self.config_file();
-        let resolved = resolve_with_reduced(model, spec, &self.contacts, &self.contact_sets, &self.poses, &self.reduced)
-            .map_err(|e| GenerateError::Config { file: file.clone(), reason: e.to_string() })?;
-        let schedule =
-            design_schedule(model, &resolved).map_err(|e| GenerateError::Config { file: file.clone(), reason: e.to_string() })?;
+        let resolved = resolve_with_reduced(
+            model,
+            spec,
+            &self.contacts,
+            &self.contact_sets,
+            &self.poses,
+            &self.reduced,
+        )
+        .map_err(|e| GenerateError::Config {
+            file: file.clone(),
+            reason: e.to_string(),
+        })?;
+        let schedule = design_schedule(model, &resolved).map_err(|e| GenerateError::Config {
+            file: file.clone(),
+            reason: e.to_string(),
+        })?;
         let reduced =
             design_reduced_set(model, &resolved, &schedule).map_err(|e| GenerateError::Config { file, reason: e })?;
-        Ok(Some(Controller { resolved, schedule, reduced }))
+        Ok(Some(Controller {
+            resolved,
+            schedule,
+            reduced,
+        }))
     }
 
     /// Generates the module in memory.
@@ -393,10 +430,19 @@ impl Config {
             source.push('\n');
             source.push_str(&emit_controller(&model, self.scalar, &c.schedule)?);
             if !c.reduced.is_empty() {
-                let designs: Vec<_> =
-                    c.reduced.iter().zip(&c.resolved.reduced).map(|(d, r)| (d.clone(), r.options.joint_pd)).collect();
+                let designs: Vec<_> = c
+                    .reduced
+                    .iter()
+                    .zip(&c.resolved.reduced)
+                    .map(|(d, r)| (d.clone(), r.options.joint_pd))
+                    .collect();
                 source.push('\n');
-                source.push_str(&crate::emit::reduced::emit_reduced(&model, self.scalar, &designs, &c.schedule.effort_limit)?);
+                source.push_str(&crate::emit::reduced::emit_reduced(
+                    &model,
+                    self.scalar,
+                    &designs,
+                    &c.schedule.effort_limit,
+                )?);
             }
         }
         let op_counts = progs.iter().map(|(p, _)| (p.name.clone(), p.op_counts())).collect();
@@ -433,12 +479,16 @@ impl Config {
     /// tests/), each file only if its content changed.
     pub fn write_crate(&self, dir: &Path) -> Result<Generated, GenerateError> {
         let g = self.generate()?;
-        let urdf = std::fs::canonicalize(&self.urdf)
-            .map_err(|e| GenerateError::Io { path: self.urdf.display().to_string(), source: e })?;
+        let urdf = std::fs::canonicalize(&self.urdf).map_err(|e| GenerateError::Io {
+            path: self.urdf.display().to_string(),
+            source: e,
+        })?;
         let urdf = urdf.display().to_string();
         let engine = env!("CARGO_MANIFEST_DIR");
         let runtime = concat!(env!("CARGO_MANIFEST_DIR"), "/../runtime");
-        let runtime = std::fs::canonicalize(runtime).map(|p| p.display().to_string()).unwrap_or_else(|_| runtime.to_string());
+        let runtime = std::fs::canonicalize(runtime)
+            .map(|p| p.display().to_string())
+            .unwrap_or_else(|_| runtime.to_string());
         let config = match (&g.controller, &self.source) {
             (Some(_), Some(src)) => Some(
                 std::fs::canonicalize(src)
@@ -478,22 +528,52 @@ impl Config {
             }
             for d in &c.reduced {
                 // The first five modes θ₀ ± α·Ū_i, front and side views.
-                let set = c.schedule.entries.iter().find(|e| e.pose == d.pose).map(|e| e.set).unwrap_or(0);
+                let set = c
+                    .schedule
+                    .entries
+                    .iter()
+                    .find(|e| e.pose == d.pose)
+                    .map(|e| e.set)
+                    .unwrap_or(0);
                 let contacts = c.schedule.set_contacts.get(set).cloned().unwrap_or_default();
-                crate::reduce::figures::write_mode_pngs(&dir.join("modes").join(&d.name), &g.model, &d.controller.reduction, &contacts, 5, 0.3)
-                    .map_err(|e| GenerateError::Config { file: self.config_file(), reason: format!("reduced \"{}\": {e}", d.name) })?;
+                crate::reduce::figures::write_mode_pngs(
+                    &dir.join("modes").join(&d.name),
+                    &g.model,
+                    &d.controller.reduction,
+                    &contacts,
+                    5,
+                    0.3,
+                )
+                .map_err(|e| GenerateError::Config {
+                    file: self.config_file(),
+                    reason: format!("reduced \"{}\": {e}", d.name),
+                })?;
             }
             let json = controller_json_with_reduced(&g.model, &c.resolved, &c.schedule, &c.reduced, &urdf);
-            let text = serde_json::to_string_pretty(&json)
-                .map_err(|e| GenerateError::Config { file: self.config_file(), reason: format!("controller.json: {e}") })?;
+            let text = serde_json::to_string_pretty(&json).map_err(|e| GenerateError::Config {
+                file: self.config_file(),
+                reason: format!("controller.json: {e}"),
+            })?;
             write_file_if_changed(&dir.join("controller.json"), &(text + "\n"))?;
             for e in &c.schedule.entries {
                 let mut png = Vec::new();
                 // Position gains: torques by the NV position states.
                 let kp = e.k.columns(0, g.model.nv).clone_owned();
-                write_png(&mut png, &kp, 6)
-                    .map_err(|err| GenerateError::Config { file: self.config_file(), reason: format!("poses \"{}\": {err}", e.pose) })?;
-                let file: String = e.pose.chars().map(|c| if c.is_ascii_alphanumeric() || "._-".contains(c) { c } else { '_' }).collect();
+                write_png(&mut png, &kp, 6).map_err(|err| GenerateError::Config {
+                    file: self.config_file(),
+                    reason: format!("poses \"{}\": {err}", e.pose),
+                })?;
+                let file: String = e
+                    .pose
+                    .chars()
+                    .map(|c| {
+                        if c.is_ascii_alphanumeric() || "._-".contains(c) {
+                            c
+                        } else {
+                            '_'
+                        }
+                    })
+                    .collect();
                 write_bytes_if_changed(&dir.join("heatmaps").join(format!("{file}.png")), &png)?;
             }
         }
@@ -509,7 +589,10 @@ pub fn write_file_if_changed(path: &Path, content: &str) -> Result<(), GenerateE
 
 /// [`write_file_if_changed`] for bytes.
 pub fn write_bytes_if_changed(path: &Path, content: &[u8]) -> Result<(), GenerateError> {
-    let io = |e| GenerateError::Io { path: path.display().to_string(), source: e };
+    let io = |e| GenerateError::Io {
+        path: path.display().to_string(),
+        source: e,
+    };
     if let Ok(old) = std::fs::read(path) {
         if old == content {
             return Ok(());

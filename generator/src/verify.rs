@@ -129,9 +129,15 @@ impl Tally {
 
     /// A table of the counts.
     pub fn report(&self) -> String {
-        let mut s = format!("{:<32} {:>12} {:>10} {:>9} {:>10}\n", "function", "values", "zero-sign", "both-NaN", "mismatch");
+        let mut s = format!(
+            "{:<32} {:>12} {:>10} {:>9} {:>10}\n",
+            "function", "values", "zero-sign", "both-NaN", "mismatch"
+        );
         for (f, c) in &self.counts {
-            s += &format!("{:<32} {:>12} {:>10} {:>9} {:>10}\n", f, c.values, c.zero_sign, c.both_nan, c.mismatches);
+            s += &format!(
+                "{:<32} {:>12} {:>10} {:>9} {:>10}\n",
+                f, c.values, c.zero_sign, c.both_nan, c.mismatches
+            );
         }
         s
     }
@@ -142,7 +148,11 @@ impl Tally {
         if self.mismatches() == 0 && !self.counts.is_empty() {
             Ok(())
         } else {
-            Err(format!("not bit-for-bit equivalent:\n{}{}", self.report(), self.first_mismatches.join("\n")))
+            Err(format!(
+                "not bit-for-bit equivalent:\n{}{}",
+                self.report(),
+                self.first_mismatches.join("\n")
+            ))
         }
     }
 }
@@ -206,7 +216,10 @@ impl Spec {
     /// Designs the controller of the crate's config (`config` in the
     /// metadata) for `model`, as the generator did.
     pub fn design_controller(&self, model: &Model) -> Result<crate::config::Controller, String> {
-        let path = self.config.as_ref().ok_or("[package.metadata.tauforge] has no `config`: this crate has no controller")?;
+        let path = self
+            .config
+            .as_ref()
+            .ok_or("[package.metadata.tauforge] has no `config`: this crate has no controller")?;
         let config = crate::config::Config::from_toml_file(path).map_err(|e| e.to_string())?;
         config
             .design_controller(model)

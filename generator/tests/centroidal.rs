@@ -62,8 +62,16 @@ fn centroidal_linear_momentum_is_mass_times_com_velocity() {
     let l: Vec<f64> = (0..3).map(|i| (0..nv).map(|j| ag[i * nv + j] * v[j]).sum()).collect();
     // ċ by central differences along q ⊕ t v.
     let h = 1e-6;
-    let cp = center_of_mass(&model, &mut data, &tauforge::engine::configuration::integrate(&model, &q, &v.iter().map(|x| x * h).collect::<Vec<_>>()));
-    let cm = center_of_mass(&model, &mut data, &tauforge::engine::configuration::integrate(&model, &q, &v.iter().map(|x| -x * h).collect::<Vec<_>>()));
+    let cp = center_of_mass(
+        &model,
+        &mut data,
+        &tauforge::engine::configuration::integrate(&model, &q, &v.iter().map(|x| x * h).collect::<Vec<_>>()),
+    );
+    let cm = center_of_mass(
+        &model,
+        &mut data,
+        &tauforge::engine::configuration::integrate(&model, &q, &v.iter().map(|x| -x * h).collect::<Vec<_>>()),
+    );
     let m = model.total_mass();
     let want: Vec<f64> = (0..3).map(|k| m * (cp[k] - cm[k]) / (2.0 * h)).collect();
     let e = rel_err(&l, &want);

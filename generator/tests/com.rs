@@ -29,7 +29,12 @@ fn com_is_the_mass_weighted_mean_of_link_coms() {
             m += b.inertia.mass;
         }
         for k in 0..3 {
-            assert!((c[k] - acc[k] / m).abs() < 1e-12, "{name}: com[{k}] {} vs {}", c[k], acc[k] / m);
+            assert!(
+                (c[k] - acc[k] / m).abs() < 1e-12,
+                "{name}: com[{k}] {} vs {}",
+                c[k],
+                acc[k] / m
+            );
         }
     }
 }

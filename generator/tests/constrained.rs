@@ -14,12 +14,28 @@ use tauforge::engine::Data;
 fn contacts(model: &tauforge::model::Model, points: bool) -> Vec<Contact> {
     if points {
         // Four point contacts per sole: redundant with each other.
-        ["l_sole_fl", "l_sole_fr", "l_sole_rl", "l_sole_rr", "r_sole_fl", "r_sole_fr", "r_sole_rl", "r_sole_rr"]
-            .iter()
-            .map(|n| Contact::Point3D { frame: model.frame_id(n).expect("corner frame") })
-            .collect()
+        [
+            "l_sole_fl",
+            "l_sole_fr",
+            "l_sole_rl",
+            "l_sole_rr",
+            "r_sole_fl",
+            "r_sole_fr",
+            "r_sole_rl",
+            "r_sole_rr",
+        ]
+        .iter()
+        .map(|n| Contact::Point3D {
+            frame: model.frame_id(n).expect("corner frame"),
+        })
+        .collect()
     } else {
-        ["l_sole", "r_sole"].iter().map(|n| Contact::Flat6D { frame: model.frame_id(n).expect("sole") }).collect()
+        ["l_sole", "r_sole"]
+            .iter()
+            .map(|n| Contact::Flat6D {
+                frame: model.frame_id(n).expect("sole"),
+            })
+            .collect()
     }
 }
 
@@ -53,7 +69,11 @@ fn constrained_phi_annihilates_the_contact_jacobian() {
         let tau = random_vec(model.nv - 6, 50.0, &mut r);
         let qdd = cd.forward(&tau);
         let res = &cd.jc * &qdd + &cd.drift;
-        assert!(res.amax() < 1e-8 * (1.0 + cd.drift.amax()), "points={points}: J θ̈ + J̇ θ̇ = {:e}", res.amax());
+        assert!(
+            res.amax() < 1e-8 * (1.0 + cd.drift.amax()),
+            "points={points}: J θ̈ + J̇ θ̇ = {:e}",
+            res.amax()
+        );
     }
 }
 
@@ -76,7 +96,9 @@ fn contact_drift_is_the_derivative_of_jc_v() {
             let (mut j, mut d) = (Vec::new(), Vec::new());
             contact_jacobian(&model, data, &qt, &v, &c, &mut j, &mut d);
             let m = d.len();
-            (0..m).map(|row| (0..nv).map(|k| j[row * nv + k] * v[k]).sum::<f64>()).collect::<Vec<f64>>()
+            (0..m)
+                .map(|row| (0..nv).map(|k| j[row * nv + k] * v[k]).sum::<f64>())
+                .collect::<Vec<f64>>()
         };
         let p = jv_at(h, &mut data);
         let m = jv_at(-h, &mut data);

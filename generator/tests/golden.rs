@@ -14,9 +14,27 @@ fn root() -> PathBuf {
 /// (fixture, expected file, fixed base, scalar, frames)
 const CASES: &[(&str, &str, bool, ScalarType, &[&str])] = &[
     ("pendulum.urdf", "pendulum.rs", true, ScalarType::F64, &["tip"]),
-    ("double_pendulum.urdf", "double_pendulum.rs", true, ScalarType::F64, &["tip"]),
-    ("floating_chain3.urdf", "floating_chain3.rs", false, ScalarType::F64, &["foot"]),
-    ("floating_chain3.urdf", "floating_chain3_f32.rs", false, ScalarType::F32, &["foot"]),
+    (
+        "double_pendulum.urdf",
+        "double_pendulum.rs",
+        true,
+        ScalarType::F64,
+        &["tip"],
+    ),
+    (
+        "floating_chain3.urdf",
+        "floating_chain3.rs",
+        false,
+        ScalarType::F64,
+        &["foot"],
+    ),
+    (
+        "floating_chain3.urdf",
+        "floating_chain3_f32.rs",
+        false,
+        ScalarType::F32,
+        &["foot"],
+    ),
 ];
 
 fn diff(expected: &str, got: &str) -> String {
@@ -27,7 +45,12 @@ fn diff(expected: &str, got: &str) -> String {
     for i in 0..n {
         let (a, b) = (e.get(i).copied(), g.get(i).copied());
         if a != b {
-            out += &format!("line {}:\n- {}\n+ {}\n", i + 1, a.unwrap_or("<end>"), b.unwrap_or("<end>"));
+            out += &format!(
+                "line {}:\n- {}\n+ {}\n",
+                i + 1,
+                a.unwrap_or("<end>"),
+                b.unwrap_or("<end>")
+            );
             shown += 1;
             if shown == 20 {
                 out += "…\n";
@@ -54,7 +77,10 @@ fn golden_emitted_modules_match() {
         }
         match std::fs::read_to_string(&path) {
             Ok(want) if want == got => {}
-            Ok(want) => failures.push(format!("{expected} differs (BLESS=1 to accept):\n{}", diff(&want, &got))),
+            Ok(want) => failures.push(format!(
+                "{expected} differs (BLESS=1 to accept):\n{}",
+                diff(&want, &got)
+            )),
             Err(e) => failures.push(format!("{}: {e} (BLESS=1 to create)", path.display())),
         }
     }

@@ -49,7 +49,10 @@ fn jacobian_world_aligned_is_the_derivative_of_the_frame_position() {
     let qm = integrate(&model, &q, &v.iter().map(|x| -x * h).collect::<Vec<_>>());
     let mut jac = vec![0.0; 6 * nv];
     let mut jw = vec![0.0; 6 * nv];
-    for fid in [model.frame_id("l_sole"), model.frame_id("r_sole")].into_iter().flatten() {
+    for fid in [model.frame_id("l_sole"), model.frame_id("r_sole")]
+        .into_iter()
+        .flatten()
+    {
         frame_jacobian(&model, &mut data, &q, fid, ReferenceFrame::LocalWorldAligned, &mut jac);
         frame_jacobian(&model, &mut data, &q, fid, ReferenceFrame::World, &mut jw);
         let jv = mul(&jac, &v, nv);

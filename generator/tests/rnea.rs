@@ -24,7 +24,9 @@ fn rnea_equals_mass_matrix_times_a_plus_nle() {
             let nle = nonlinear_effects(&model, &mut data, &q, &v).to_vec();
             let m = crba(&model, &mut data, &q).to_vec();
             let nv = model.nv;
-            let ma: Vec<f64> = (0..nv).map(|i| (0..nv).map(|j| m[i * nv + j] * a[j]).sum::<f64>() + nle[i]).collect();
+            let ma: Vec<f64> = (0..nv)
+                .map(|i| (0..nv).map(|j| m[i * nv + j] * a[j]).sum::<f64>() + nle[i])
+                .collect();
             let e = rel_err(&tau, &ma);
             assert!(e < 1e-11, "{name}: rnea vs M a + nle: {e:e}");
         }
@@ -61,7 +63,10 @@ fn rnea_external_forces_enter_through_the_body_jacobian() {
     let mut jac = vec![0.0; 6 * nv];
     for (b, fx) in fext.iter_mut().enumerate().step_by(5) {
         let f = random_vec(6, 10.0, &mut r);
-        *fx = Force { lin: [f[0], f[1], f[2]], ang: [f[3], f[4], f[5]] };
+        *fx = Force {
+            lin: [f[0], f[1], f[2]],
+            ang: [f[3], f[4], f[5]],
+        };
         // The body's own link frame has identity placement: its LOCAL
         // Jacobian maps v to the body's local twist.
         let frame = model
@@ -118,7 +123,10 @@ fn rnea_power_balance_without_contact() {
             };
             let dke = (at(h, &mut data) - at(-h, &mut data)) / (2.0 * h);
             let scale = power.abs().max(1.0);
-            assert!((dke - power).abs() < 1e-5 * scale, "{name}: dKE/dt {dke} vs vᵀ(τ−g) {power}");
+            assert!(
+                (dke - power).abs() < 1e-5 * scale,
+                "{name}: dKE/dt {dke} vs vᵀ(τ−g) {power}"
+            );
         }
     }
 }

@@ -44,5 +44,8 @@ fn scalar_f32_agrees_with_f64() {
     for (k, w) in worst.iter().enumerate() {
         assert!(*w < 1e-4, "quantity {k} (tau, M, A_G): f32 vs f64 {w:e}");
     }
-    eprintln!("f32 vs f64 worst relative error: tau {:e}, M {:e}, A_G {:e}", worst[0], worst[1], worst[2]);
+    eprintln!(
+        "f32 vs f64 worst relative error: tau {:e}, M {:e}, A_G {:e}",
+        worst[0], worst[1], worst[2]
+    );
 }

@@ -36,7 +36,11 @@ fn states(model: &Model, seed: u64, n: usize) -> Vec<State> {
     let z = vec![0.0; model.nv];
     let mut out = vec![
         (neutral.clone(), z.clone(), z.clone()),
-        (neutral.clone(), random_vec(model.nv, 2.0, &mut r), random_vec(model.nv, 2.0, &mut r)),
+        (
+            neutral.clone(),
+            random_vec(model.nv, 2.0, &mut r),
+            random_vec(model.nv, 2.0, &mut r),
+        ),
         (random_q(model, &mut r), z.clone(), z.clone()),
     ];
     while out.len() < n {
@@ -62,7 +66,14 @@ fn numeric<F: TraceFloat>(f: Function, model: &Model, data: &mut Data<F>, q: &[F
             frames_forward_kinematics(model, data, q);
             data.o_m_f
                 .iter()
-                .flat_map(|x| x.rot.iter().flatten().copied().chain(x.trans.iter().copied()).collect::<Vec<_>>())
+                .flat_map(|x| {
+                    x.rot
+                        .iter()
+                        .flatten()
+                        .copied()
+                        .chain(x.trans.iter().copied())
+                        .collect::<Vec<_>>()
+                })
                 .collect()
         }
     }
@@ -177,7 +188,10 @@ fn trace_equals_engine_bit_for_bit_lower_body16() {
 
 #[test]
 fn trace_equals_engine_bit_for_bit_humanoid38_fixed_base() {
-    let fixed = LoadOptions { floating_base: false, ..LoadOptions::default() };
+    let fixed = LoadOptions {
+        floating_base: false,
+        ..LoadOptions::default()
+    };
     let model = tauforge::model::urdf::load(robot_path("humanoid38.urdf"), &fixed).expect("loads fixed");
     check_robot("humanoid38-fixed", &model, 103, SAMPLES);
 }
@@ -203,9 +217,17 @@ const GRIPPER: &str = r#"<robot name="gripper">
 fn trace_equals_engine_bit_for_bit_gripper_mimic_prismatic_oblique() {
     for floating in [false, true] {
         for couple in [false, true] {
-            let opts = LoadOptions { floating_base: floating, couple_mimic: couple, ..LoadOptions::default() };
+            let opts = LoadOptions {
+                floating_base: floating,
+                couple_mimic: couple,
+                ..LoadOptions::default()
+            };
             let model = parse(GRIPPER, "gripper.urdf", &opts).expect("gripper");
-            let name = format!("gripper{}{}", if floating { "-float" } else { "" }, if couple { "-mimic" } else { "" });
+            let name = format!(
+                "gripper{}{}",
+                if floating { "-float" } else { "" },
+                if couple { "-mimic" } else { "" }
+            );
             check_robot(&name, &model, 104, SAMPLES);
         }
     }
@@ -224,14 +246,21 @@ fn trace_op_counts_rnea_humanoid38() {
             g.nodes().len(),
             dt.as_secs_f64() * 1e3
         );
-        assert!(c.mul > 0 && c.add > 0 && c.sin == c.cos && c.div == 0 && c.sqrt == 0, "{c}");
+        assert!(
+            c.mul > 0 && c.add > 0 && c.sin == c.cos && c.div == 0 && c.sqrt == 0,
+            "{c}"
+        );
         // One sin and one cos per revolute joint (the free flyer has none).
         assert_eq!(c.sin, model.nv - 6);
     }
     // All functions at once, sharing subexpressions, and per output set.
     let g = trace_many(&Function::ALL, &model, Precision::F64).unwrap();
     for f in Function::ALL {
-        eprintln!("humanoid38 {:<27} f64: {}", f.name(), g.op_counts_for(&[f.output_name()]).unwrap());
+        eprintln!(
+            "humanoid38 {:<27} f64: {}",
+            f.name(),
+            g.op_counts_for(&[f.output_name()]).unwrap()
+        );
     }
     eprintln!("humanoid38 {:<27} f64: {}", "all (shared)", g.op_counts());
     assert_eq!(
@@ -244,8 +273,12 @@ fn trace_op_counts_rnea_humanoid38() {
 #[test]
 fn trace_is_deterministic() {
     let model = lower_body();
-    let a = trace_many(&[Function::Rnea, Function::Crba], &model, Precision::F32).unwrap().program();
-    let b = trace_many(&[Function::Rnea, Function::Crba], &model, Precision::F32).unwrap().program();
+    let a = trace_many(&[Function::Rnea, Function::Crba], &model, Precision::F32)
+        .unwrap()
+        .program();
+    let b = trace_many(&[Function::Rnea, Function::Crba], &model, Precision::F32)
+        .unwrap()
+        .program();
     assert_eq!(a.instrs, b.instrs);
     assert_eq!(a.outputs, b.outputs);
 }

@@ -233,11 +233,7 @@ pub enum TickError {
 impl core::fmt::Display for TickError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
-            TickError::Length {
-                what,
-                expected,
-                got,
-            } => {
+            TickError::Length { what, expected, got } => {
                 write!(f, "{what} has length {got}, expected {expected}")
             }
             TickError::EntryLength {
@@ -246,18 +242,12 @@ impl core::fmt::Display for TickError {
                 expected,
                 got,
             } => {
-                write!(
-                    f,
-                    "table entry {index}: {what} has length {got}, expected {expected}"
-                )
+                write!(f, "table entry {index}: {what} has length {got}, expected {expected}")
             }
             TickError::UnknownSet(s) => write!(f, "no table entry has set {s}"),
             TickError::EmptyTable => write!(f, "the gain table is empty"),
             TickError::Unsorted { index } => {
-                write!(
-                    f,
-                    "table entry {index}: schedule not strictly ascending within its set"
-                )
+                write!(f, "table entry {index}: schedule not strictly ascending within its set")
             }
             TickError::NonFiniteEntry { index } => {
                 write!(f, "table entry {index}: non-finite value")
@@ -292,10 +282,7 @@ pub enum Status {
 impl Status {
     /// True for the two safe-torque-off outcomes (τ = 0).
     pub const fn is_safe_torque_off(self) -> bool {
-        matches!(
-            self,
-            Status::SafeTorqueOffInput | Status::SafeTorqueOffOutput
-        )
+        matches!(self, Status::SafeTorqueOffInput | Status::SafeTorqueOffOutput)
     }
 }
 

@@ -16,13 +16,7 @@ use core::ops::{Add, Div, Mul, Neg, Sub};
 /// Implementations must be plain IEEE arithmetic (or a faithful recording of
 /// it): `a + b` is one rounded addition, and so on.
 pub trait Scalar:
-    Copy
-    + Debug
-    + Add<Output = Self>
-    + Sub<Output = Self>
-    + Mul<Output = Self>
-    + Div<Output = Self>
-    + Neg<Output = Self>
+    Copy + Debug + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self>
 {
     /// Converts a model constant. The one documented cast point.
     fn from_f64(x: f64) -> Self;
@@ -140,8 +134,14 @@ mod tests {
         assert_eq!(Scalar::sin(x).to_bits(), libm::sin(x).to_bits());
         assert_eq!(Scalar::cos(0.7f32).to_bits(), libm::cosf(0.7).to_bits());
         let (s, c) = Scalar::sin_cos(x);
-        assert_eq!((s.to_bits(), c.to_bits()), (libm::sincos(x).0.to_bits(), libm::sincos(x).1.to_bits()));
+        assert_eq!(
+            (s.to_bits(), c.to_bits()),
+            (libm::sincos(x).0.to_bits(), libm::sincos(x).1.to_bits())
+        );
         let (s, c) = Scalar::sin_cos(0.7f32);
-        assert_eq!((s.to_bits(), c.to_bits()), (libm::sincosf(0.7).0.to_bits(), libm::sincosf(0.7).1.to_bits()));
+        assert_eq!(
+            (s.to_bits(), c.to_bits()),
+            (libm::sincosf(0.7).0.to_bits(), libm::sincosf(0.7).1.to_bits())
+        );
     }
 }

@@ -6,8 +6,8 @@
 //! pose, including non-finite ones (safe torque off). Equivalent: `to_bits()`
 //! equal, except the sign of an exact zero (counted and reported).
 
-use robot as generated;
 use generated::controller;
+use robot as generated;
 use tauforge::control::law::EngineController;
 use tauforge::verify::{Spec, Tally};
 
@@ -15,7 +15,10 @@ type Real = generated::Real;
 
 /// Number of random states (at least 10,000; `TAUFORGE_SAMPLES` overrides).
 fn samples() -> usize {
-    std::env::var("TAUFORGE_SAMPLES").ok().and_then(|s| s.parse().ok()).unwrap_or(10_000)
+    std::env::var("TAUFORGE_SAMPLES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(10_000)
 }
 
 /// xorshift64*, uniform in [−1, 1).
@@ -42,13 +45,19 @@ fn controller_equivalence_with_the_engine() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let spec = Spec::from_manifest(include_str!("../Cargo.toml"), dir).expect("tauforge metadata");
     let model = spec.load_model().expect("the robot this crate was generated from");
-    let designed = spec.design_controller(&model).expect("the controller this crate was generated from");
+    let designed = spec
+        .design_controller(&model)
+        .expect("the controller this crate was generated from");
     let engine = EngineController::<Real>::new(&model, &designed.schedule);
 
     // 1. The tables, bit for bit.
     assert_eq!(engine.entries.len(), controller::N_ENTRIES, "entries");
     assert_eq!(engine.layout.as_slice(), controller::LAYOUT.as_slice(), "layout");
-    assert_eq!(bits(&engine.effort_limit), bits(&controller::EFFORT_LIMIT), "effort limits");
+    assert_eq!(
+        bits(&engine.effort_limit),
+        bits(&controller::EFFORT_LIMIT),
+        "effort limits"
+    );
     for (k, (e, g)) in engine.entries.iter().zip(controller::TABLE.iter()).enumerate() {
         assert_eq!(e.set, g.set, "entry {k}: set");
         assert_eq!(e.schedule.to_bits(), g.schedule.to_bits(), "entry {k}: schedule");
@@ -71,7 +80,9 @@ fn controller_equivalence_with_the_engine() {
             .entries
             .iter()
             .filter(|x| x.set == e.set)
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(x.schedule), b.max(x.schedule)));
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(x.schedule), b.max(x.schedule))
+            });
         // Inside the range and past both ends (clamped).
         let sched = lo + (hi - lo + 0.4) * (rng.next() + 1.0) * 0.5 - 0.2;
         let mut q = e.q0.clone();
@@ -117,7 +128,11 @@ fn controller_equivalence_with_the_engine() {
     let mut out = [1.0 as Real; controller::NU];
     assert!(controller::step(u16::MAX, 0.0, qa, &[0.0; generated::NV], &mut out).is_err());
     assert!(out.iter().all(|&t| t == 0.0));
-    eprintln!("{n} random states, scalar {}, statuses {statuses:?}:\n{}", core::any::type_name::<Real>(), tally.report());
+    eprintln!(
+        "{n} random states, scalar {}, statuses {statuses:?}:\n{}",
+        core::any::type_name::<Real>(),
+        tally.report()
+    );
     if let Err(e) = tally.check() {
         panic!("{e}");
     }

@@ -15,7 +15,10 @@ type Real = generated::Real;
 
 /// Number of random states (at least 10,000; `TAUFORGE_SAMPLES` overrides).
 fn samples() -> usize {
-    std::env::var("TAUFORGE_SAMPLES").ok().and_then(|s| s.parse().ok()).unwrap_or(10_000)
+    std::env::var("TAUFORGE_SAMPLES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(10_000)
 }
 
 fn next_state(states: &mut States) -> (Vec<Real>, Vec<Real>, Vec<Real>) {
@@ -23,7 +26,11 @@ fn next_state(states: &mut States) -> (Vec<Real>, Vec<Real>, Vec<Real>) {
     // inputs are the same values on both sides.
     let (q, v, a) = if core::mem::size_of::<Real>() == 4 {
         let (q, v, a) = states.next_f32();
-        (q.iter().map(|x| *x as f64).collect(), v.iter().map(|x| *x as f64).collect(), a.iter().map(|x| *x as f64).collect())
+        (
+            q.iter().map(|x| *x as f64).collect(),
+            v.iter().map(|x| *x as f64).collect(),
+            a.iter().map(|x| *x as f64).collect(),
+        )
     } else {
         states.next_f64()
     };
@@ -36,7 +43,11 @@ fn equivalence_with_the_engine() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let spec = Spec::from_manifest(include_str!("../Cargo.toml"), dir).expect("tauforge metadata");
     let model = spec.load_model().expect("the robot this crate was generated from");
-    assert_eq!((model.nq, model.nv), (generated::NQ, generated::NV), "crate and URDF disagree");
+    assert_eq!(
+        (model.nq, model.nv),
+        (generated::NQ, generated::NV),
+        "crate and URDF disagree"
+    );
     let frames: Vec<usize> = generated::FRAME_NAMES
         .iter()
         .map(|n| model.frame_id(n).expect("frame of the crate in the URDF"))
@@ -56,7 +67,12 @@ fn equivalence_with_the_engine() {
         tally.compare("inverse_dynamics", s, &out, rnea(&model, &mut data, &q, &v, &a));
 
         generated::nonlinear_effects(qa, va, &mut out);
-        tally.compare("nonlinear_effects", s, &out, nonlinear_effects(&model, &mut data, &q, &v));
+        tally.compare(
+            "nonlinear_effects",
+            s,
+            &out,
+            nonlinear_effects(&model, &mut data, &q, &v),
+        );
 
         generated::gravity(qa, &mut out);
         tally.compare("gravity", s, &out, generalized_gravity(&model, &mut data, &q));
@@ -71,7 +87,12 @@ fn equivalence_with_the_engine() {
 
         let mut ag = [[0.0; generated::NV]; 6];
         generated::centroidal_momentum_matrix(qa, &mut ag);
-        tally.compare("centroidal_momentum_matrix", s, ag.as_flattened(), centroidal_momentum_matrix(&model, &mut data, &q));
+        tally.compare(
+            "centroidal_momentum_matrix",
+            s,
+            ag.as_flattened(),
+            centroidal_momentum_matrix(&model, &mut data, &q),
+        );
 
         forward_kinematics(&model, &mut data, &q);
         for (k, &f) in frames.iter().enumerate() {
@@ -83,7 +104,11 @@ fn equivalence_with_the_engine() {
             tally.compare(&name, s, &trans, &x.trans);
         }
     }
-    eprintln!("{n} random states, scalar {}:\n{}", core::any::type_name::<Real>(), tally.report());
+    eprintln!(
+        "{n} random states, scalar {}:\n{}",
+        core::any::type_name::<Real>(),
+        tally.report()
+    );
     if let Err(e) = tally.check() {
         panic!("{e}");
     }

@@ -7,15 +7,18 @@
 //! states around its pose, including non-finite ones. Equivalent:
 //! `to_bits()` equal, except the sign of an exact zero (counted).
 
-use robot as generated;
 use generated::{controller, reduced};
+use robot as generated;
 use tauforge::reduce::law::EngineReduced;
 use tauforge::verify::{Spec, Tally};
 
 type Real = generated::Real;
 
 fn samples() -> usize {
-    std::env::var("TAUFORGE_SAMPLES").ok().and_then(|s| s.parse().ok()).unwrap_or(10_000)
+    std::env::var("TAUFORGE_SAMPLES")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(10_000)
 }
 
 /// xorshift64*, uniform in [−1, 1).
@@ -39,13 +42,24 @@ fn reduced_equivalence_with_the_engine() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let spec = Spec::from_manifest(include_str!("../Cargo.toml"), dir).expect("tauforge metadata");
     let model = spec.load_model().expect("the robot this crate was generated from");
-    let designed = spec.design_controller(&model).expect("the controller this crate was generated from");
-    assert_eq!(designed.reduced.len(), reduced::CONTROLLERS.len(), "reduced controllers");
+    let designed = spec
+        .design_controller(&model)
+        .expect("the controller this crate was generated from");
+    assert_eq!(
+        designed.reduced.len(),
+        reduced::CONTROLLERS.len(),
+        "reduced controllers"
+    );
     let n = samples();
     let mut tally = Tally::default();
     for (i, (d, r)) in designed.reduced.iter().zip(&designed.resolved.reduced).enumerate() {
         assert_eq!(reduced::NAMES[i], d.name);
-        let engine = EngineReduced::<Real>::new(&model, &d.controller, r.options.joint_pd, &designed.schedule.effort_limit);
+        let engine = EngineReduced::<Real>::new(
+            &model,
+            &d.controller,
+            r.options.joint_pd,
+            &designed.schedule.effort_limit,
+        );
         let g = &reduced::CONTROLLERS[i];
         assert_eq!(engine.k, g.k, "{}: k", d.name);
         assert_eq!(bits(&engine.q0), bits(g.q0), "{}: q0", d.name);
@@ -54,8 +68,18 @@ fn reduced_equivalence_with_the_engine() {
         assert_eq!(bits(&engine.k_hat), bits(g.k_hat), "{}: K_HAT", d.name);
         assert_eq!(bits(&engine.t_map), bits(g.t_map), "{}: T_MAP", d.name);
         assert_eq!(bits(&engine.null), bits(g.null), "{}: NULL", d.name);
-        assert_eq!((engine.kp.to_bits(), engine.kd.to_bits()), (g.kp.to_bits(), g.kd.to_bits()), "{}: joint term", d.name);
-        assert_eq!(bits(&engine.effort_limit), bits(g.effort_limit), "{}: effort limits", d.name);
+        assert_eq!(
+            (engine.kp.to_bits(), engine.kd.to_bits()),
+            (g.kp.to_bits(), g.kd.to_bits()),
+            "{}: joint term",
+            d.name
+        );
+        assert_eq!(
+            bits(&engine.effort_limit),
+            bits(g.effort_limit),
+            "{}: effort limits",
+            d.name
+        );
         let mut rng = Rng(0x7A0F_5EED_0000_0001 ^ i as u64);
         let name = format!("reduced::{}", d.name);
         let nu = controller::NU;
@@ -84,14 +108,25 @@ fn reduced_equivalence_with_the_engine() {
                 }
             }
             let mut out = vec![0.0 as Real; nu];
-            let got = g.step(&q, &v, &mut vec![0.0; generated::NV], &mut vec![0.0; 2 * g.k], &mut vec![0.0; g.k], &mut out);
+            let got = g.step(
+                &q,
+                &v,
+                &mut vec![0.0; generated::NV],
+                &mut vec![0.0; 2 * g.k],
+                &mut vec![0.0; g.k],
+                &mut out,
+            );
             let mut want = vec![0.0 as Real; nu];
             let expect = engine.step(&q, &v, &mut want);
             assert_eq!(got, expect, "{name}, state {s}: status");
             tally.compare(&name, s, &out, &want);
         }
     }
-    eprintln!("{n} random states per controller, scalar {}:\n{}", core::any::type_name::<Real>(), tally.report());
+    eprintln!(
+        "{n} random states per controller, scalar {}:\n{}",
+        core::any::type_name::<Real>(),
+        tally.report()
+    );
     if let Err(e) = tally.check() {
         panic!("{e}");
     }

@@ -11,6 +11,7 @@
 
 use std::collections::BTreeMap;
 use std::process::ExitCode;
+use tauforge::control::law::EngineController;
 use tauforge::engine::centroidal::centroidal_momentum_matrix;
 use tauforge::engine::com::center_of_mass;
 use tauforge::engine::crba::crba;
@@ -21,7 +22,6 @@ use tauforge::model::urdf::{load, LoadOptions};
 use tauforge::model::Model;
 use tauforge::verify::{inputs, Bits, Tally};
 use tauforge::Config;
-use tauforge::control::law::EngineController;
 use tauforge_runtime::control::Status;
 
 /// One parsed board run.
@@ -56,8 +56,16 @@ fn parse(text: &str) -> Result<Board, String> {
         nq: num("nq")?,
         nv: num("nv")?,
         samples: num("samples")?,
-        frames: get("frames")?.split(',').filter(|s| !s.is_empty()).map(String::from).collect(),
-        controller: if kv.contains_key("controller") { num("controller")? } else { 0 },
+        frames: get("frames")?
+            .split(',')
+            .filter(|s| !s.is_empty())
+            .map(String::from)
+            .collect(),
+        controller: if kv.contains_key("controller") {
+            num("controller")?
+        } else {
+            0
+        },
         lines: BTreeMap::new(),
     };
     let mut done = false;
@@ -68,9 +76,15 @@ fn parse(text: &str) -> Result<Board, String> {
         }
         let mut w = line.split(' ');
         let name = w.next().ok_or("empty line")?.to_string();
-        let k: usize = w.next().ok_or(format!("{name}: no sample"))?.parse().map_err(|e| format!("{name}: {e}"))?;
+        let k: usize = w
+            .next()
+            .ok_or(format!("{name}: no sample"))?
+            .parse()
+            .map_err(|e| format!("{name}: {e}"))?;
         let bits: Result<Vec<u64>, _> = w.map(|h| u64::from_str_radix(h, 16)).collect();
-        board.lines.insert((name.clone(), k), bits.map_err(|e| format!("{name} {k}: {e}"))?);
+        board
+            .lines
+            .insert((name.clone(), k), bits.map_err(|e| format!("{name} {k}: {e}"))?);
     }
     if !done {
         return Err("board output does not end with `done`".into());
@@ -155,7 +169,11 @@ fn compare<T: FromBits>(model: &Model, board: &Board) -> Result<Tally, String> {
         .map(|n| model.frame_id(n).ok_or(format!("board frame {n} not in the model")))
         .collect::<Result<_, _>>()?;
     for k in 0..board.samples {
-        let (mut q, mut v, mut a) = (vec![T::zero(); model.nq], vec![T::zero(); model.nv], vec![T::zero(); model.nv]);
+        let (mut q, mut v, mut a) = (
+            vec![T::zero(); model.nq],
+            vec![T::zero(); model.nv],
+            vec![T::zero(); model.nv],
+        );
         T::fill(&mut rng, floating, &mut q, &mut v, &mut a);
         let line = |name: &str| -> Result<Vec<T>, String> {
             board
@@ -168,11 +186,31 @@ fn compare<T: FromBits>(model: &Model, board: &Board) -> Result<Tally, String> {
         tally.compare("inputs q", k, &line("q")?, &q);
         tally.compare("inputs v", k, &line("v")?, &v);
         tally.compare("inputs a", k, &line("a")?, &a);
-        tally.compare("inverse_dynamics", k, &line("inverse_dynamics")?, rnea(model, &mut data, &q, &v, &a));
-        tally.compare("nonlinear_effects", k, &line("nonlinear_effects")?, nonlinear_effects(model, &mut data, &q, &v));
-        tally.compare("gravity", k, &line("gravity")?, generalized_gravity(model, &mut data, &q));
+        tally.compare(
+            "inverse_dynamics",
+            k,
+            &line("inverse_dynamics")?,
+            rnea(model, &mut data, &q, &v, &a),
+        );
+        tally.compare(
+            "nonlinear_effects",
+            k,
+            &line("nonlinear_effects")?,
+            nonlinear_effects(model, &mut data, &q, &v),
+        );
+        tally.compare(
+            "gravity",
+            k,
+            &line("gravity")?,
+            generalized_gravity(model, &mut data, &q),
+        );
         tally.compare("mass_matrix", k, &line("mass_matrix")?, crba(model, &mut data, &q));
-        tally.compare("center_of_mass", k, &line("center_of_mass")?, &center_of_mass(model, &mut data, &q));
+        tally.compare(
+            "center_of_mass",
+            k,
+            &line("center_of_mass")?,
+            &center_of_mass(model, &mut data, &q),
+        );
         tally.compare(
             "centroidal_momentum_matrix",
             k,
@@ -184,7 +222,12 @@ fn compare<T: FromBits>(model: &Model, board: &Board) -> Result<Tally, String> {
             let x = frame_placement(model, &data, f);
             let mut want: Vec<T> = x.rot.iter().flatten().copied().collect();
             want.extend_from_slice(&x.trans);
-            tally.compare(&format!("frame_placement_{name}"), k, &line(&format!("frame_placement_{name}"))?, &want);
+            tally.compare(
+                &format!("frame_placement_{name}"),
+                k,
+                &line(&format!("frame_placement_{name}"))?,
+                &want,
+            );
         }
     }
     Ok(tally)
@@ -193,12 +236,20 @@ fn compare<T: FromBits>(model: &Model, board: &Board) -> Result<Tally, String> {
 /// The board's `controller_*` lines against the engine-side law on the same
 /// inputs (made from the engine's entries, as the board makes them from its
 /// `controller::TABLE`, which equals them bit for bit).
-fn compare_controller<T: FromBits>(model: &Model, engine: &EngineController<T>, board: &Board, tally: &mut Tally) -> Result<BTreeMap<u64, usize>, String> {
+fn compare_controller<T: FromBits>(
+    model: &Model,
+    engine: &EngineController<T>,
+    board: &Board,
+    tally: &mut Tally,
+) -> Result<BTreeMap<u64, usize>, String> {
     let floating = model.nq == model.nv + 1;
     let n_entries = engine.entries.len();
     let calls = inputs::controller_calls(n_entries);
     if board.controller != calls {
-        return Err(format!("board made {} controller calls, the designed table ({n_entries} entries) gives {calls}", board.controller));
+        return Err(format!(
+            "board made {} controller calls, the designed table ({n_entries} entries) gives {calls}",
+            board.controller
+        ));
     }
     let nu = engine.effort_limit.len();
     let mut rng = inputs::XorShift64::new(inputs::CONTROLLER_SEED);
@@ -216,7 +267,17 @@ fn compare_controller<T: FromBits>(model: &Model, engine: &EngineController<T>, 
             }
         }
         let (mut q, mut v) = (vec![T::zero(); model.nq], vec![T::zero(); model.nv]);
-        let mut sched = T::controller_state(&mut rng, floating, kind, &entry.q0, entry.schedule, lo, hi, &mut q, &mut v);
+        let mut sched = T::controller_state(
+            &mut rng,
+            floating,
+            kind,
+            &entry.q0,
+            entry.schedule,
+            lo,
+            hi,
+            &mut q,
+            &mut v,
+        );
         let mut set = entry.set;
         if let Some(f) = fault {
             T::controller_fault(f, &mut q, &mut v, &mut sched, &mut set);
@@ -230,9 +291,13 @@ fn compare_controller<T: FromBits>(model: &Model, engine: &EngineController<T>, 
             Err(_) => 4,
         };
         let raw = |name: &str| -> Result<&Vec<u64>, String> {
-            board.lines.get(&(name.to_string(), k)).ok_or(format!("board output has no `{name} {k}` line"))
+            board
+                .lines
+                .get(&(name.to_string(), k))
+                .ok_or(format!("board output has no `{name} {k}` line"))
         };
-        let line = |name: &str| -> Result<Vec<T>, String> { Ok(raw(name)?.iter().map(|x| T::from_bits64(*x)).collect()) };
+        let line =
+            |name: &str| -> Result<Vec<T>, String> { Ok(raw(name)?.iter().map(|x| T::from_bits64(*x)).collect()) };
         tally.compare("controller inputs q", k, &line("controller_q")?, &q);
         tally.compare("controller inputs v", k, &line("controller_v")?, &v);
         tally.compare("controller inputs schedule", k, &line("controller_schedule")?, &[sched]);
@@ -247,7 +312,11 @@ fn compare_controller<T: FromBits>(model: &Model, engine: &EngineController<T>, 
 
 /// Everything, and the controller's status codes seen (0 Ok, 1 Saturated,
 /// 2/3 safe torque off on input/output, 4 error).
-fn compare_all<T: FromBits>(model: &Model, board: &Board, config: &Config) -> Result<(Tally, BTreeMap<u64, usize>), String> {
+fn compare_all<T: FromBits>(
+    model: &Model,
+    board: &Board,
+    config: &Config,
+) -> Result<(Tally, BTreeMap<u64, usize>), String> {
     let mut tally = compare::<T>(model, board)?;
     let mut statuses = BTreeMap::new();
     if board.controller > 0 {
@@ -274,14 +343,20 @@ fn run(args: &[String]) -> Result<(), String> {
         load(input, &LoadOptions::default()).map_err(|e| e.to_string())?
     };
     if (model.nq, model.nv) != (board.nq, board.nv) {
-        return Err(format!("board nq/nv {}/{} but the model has {}/{}", board.nq, board.nv, model.nq, model.nv));
+        return Err(format!(
+            "board nq/nv {}/{} but the model has {}/{}",
+            board.nq, board.nv, model.nq, model.nv
+        ));
     }
     let (tally, statuses) = match board.scalar.as_str() {
         "f32" => compare_all::<f32>(&model, &board, &config)?,
         "f64" => compare_all::<f64>(&model, &board, &config)?,
         s => return Err(format!("unknown scalar {s}")),
     };
-    println!("{board_file}: board vs engine, scalar {}, {} samples", board.scalar, board.samples);
+    println!(
+        "{board_file}: board vs engine, scalar {}, {} samples",
+        board.scalar, board.samples
+    );
     print!("{}", tally.report());
     if board.controller > 0 {
         let values = tally.counts.get("controller::step").map_or(0, |c| c.values);

@@ -27,8 +27,11 @@ mod tests {
 
     #[test]
     fn included_code_matches_the_engine_bit_for_bit() {
-        let model = load(concat!(env!("CARGO_MANIFEST_DIR"), "/../robots/humanoid38.urdf"), &LoadOptions::default())
-            .expect("humanoid loads");
+        let model = load(
+            concat!(env!("CARGO_MANIFEST_DIR"), "/../robots/humanoid38.urdf"),
+            &LoadOptions::default(),
+        )
+        .expect("humanoid loads");
         let mut data = Data::<f32>::new(&model);
         let mut q = [0.0f32; humanoid::NQ];
         q[6] = 1.0;

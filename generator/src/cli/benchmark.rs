@@ -52,11 +52,23 @@ pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::er
             ctrls.push(("lqr-momentum".into(), policy(&model, &cm, "lqr", &entry.pose)?));
         }
     }
-    let scen: Vec<&Scenario> = if quick { SCENARIOS.iter().filter(|s| s.name == "push-back").collect() } else { SCENARIOS.iter().collect() };
+    let scen: Vec<&Scenario> = if quick {
+        SCENARIOS.iter().filter(|s| s.name == "push-back").collect()
+    } else {
+        SCENARIOS.iter().collect()
+    };
     let tol = if quick { 10.0 } else { 1.0 };
-    let amps: Vec<f64> = if quick { vec![SQUAT_AMPLITUDE] } else { vec![SQUAT_AMPLITUDE, SQUAT_SHALLOW] };
+    let amps: Vec<f64> = if quick {
+        vec![SQUAT_AMPLITUDE]
+    } else {
+        vec![SQUAT_AMPLITUDE, SQUAT_SHALLOW]
+    };
     let freqs: Vec<f64> = if quick { vec![1.0] } else { SQUAT_FREQUENCIES.to_vec() };
-    let variants: Vec<SquatGains> = if quick { vec![SquatGains::FixedInverseDynamics] } else { SquatGains::ALL.to_vec() };
+    let variants: Vec<SquatGains> = if quick {
+        vec![SquatGains::FixedInverseDynamics]
+    } else {
+        SquatGains::ALL.to_vec()
+    };
     let n_squat = amps.len() * freqs.len() * variants.len();
     let total = ctrls.len() * scen.len() + n_squat + 1 + if quick { 0 } else { 3 };
     let pb = ProgressBar::new(total as u64);
@@ -116,7 +128,10 @@ pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::er
         pb.set_message("contact switch");
         let cs = (|| -> Result<_, String> {
             let c2 = match contact_switch::single_support_config(&cfg, &model, &c)? {
-                Some(cfg2) => cfg2.design_controller(&model).map_err(|e| e.to_string())?.ok_or("no controller")?,
+                Some(cfg2) => cfg2
+                    .design_controller(&model)
+                    .map_err(|e| e.to_string())?
+                    .ok_or("no controller")?,
                 None => c.clone(),
             };
             let cs = ContactSwitch::prepare(&model, &c2)?;
@@ -141,9 +156,20 @@ pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::er
         match r {
             Ok(r) => md.push_str(&format!(
                 "| ±{:.1} cm | {f} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} ({}) |\n",
-                a * 100.0, g.name(), fmt_fall(&r.fall), r.rms_z * 1e3, r.peak_z * 1e3, r.rms_base * 1e3, r.peak_effort_ratio, r.peak_effort_joint
+                a * 100.0,
+                g.name(),
+                fmt_fall(&r.fall),
+                r.rms_z * 1e3,
+                r.peak_z * 1e3,
+                r.rms_base * 1e3,
+                r.peak_effort_ratio,
+                r.peak_effort_joint
             )),
-            Err(e) => md.push_str(&format!("| ±{:.1} cm | {f} | {} | error: {e} | | | | |\n", a * 100.0, g.name())),
+            Err(e) => md.push_str(&format!(
+                "| ±{:.1} cm | {f} | {} | error: {e} | | | | |\n",
+                a * 100.0,
+                g.name()
+            )),
         }
     }
     if !poses.is_empty() {
@@ -152,7 +178,13 @@ pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::er
             match r {
                 Ok(r) => md.push_str(&format!(
                     "| {} | {} | {} | {} | {:.2} | {:.2} | {:.4} |\n",
-                    r.target, r.controller, fmt_fall(&r.fall), r.reached, r.peak_com_error * 1e3, r.final_com_error * 1e3, r.final_joint_error
+                    r.target,
+                    r.controller,
+                    fmt_fall(&r.fall),
+                    r.reached,
+                    r.peak_com_error * 1e3,
+                    r.final_com_error * 1e3,
+                    r.final_joint_error
                 )),
                 Err(e) => md.push_str(&format!("| | | error: {e} | | | | |\n")),
             }
@@ -179,7 +211,10 @@ pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::er
         for (i, (n, p)) in ctrls.iter().enumerate() {
             let b = Bench::new(&model, &entry.q0, feet.clone(), opts, p.clone())?;
             let r = b.run(push_back, 150.0)?;
-            series.push((r.com_trace.iter().map(|&(t, e)| (t, e * 1e3)).collect::<Vec<_>>(), PALETTE[i % PALETTE.len()]));
+            series.push((
+                r.com_trace.iter().map(|&(t, e)| (t, e * 1e3)).collect::<Vec<_>>(),
+                PALETTE[i % PALETTE.len()],
+            ));
             legend.push(format!("{n} {:?}", PALETTE[i % PALETTE.len()]));
             if n == "lqr" {
                 lqr_report = Some(r);
@@ -194,10 +229,22 @@ pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::er
         if let Some(r) = &lqr_report {
             let nu = model.nv - 6;
             let names = model.joint_names();
-            let errs: Vec<(Vec<(f64, f64)>, [u8; 3])> =
-                (0..nu).map(|j| (r.frames.iter().map(|f| (f.0, f.2[j])).collect(), PALETTE[j % PALETTE.len()])).collect();
-            let taus: Vec<(Vec<(f64, f64)>, [u8; 3])> =
-                (0..nu).map(|j| (r.frames.iter().map(|f| (f.0, f.3[j] - entry.tau0[j])).collect(), PALETTE[j % PALETTE.len()])).collect();
+            let errs: Vec<(Vec<(f64, f64)>, [u8; 3])> = (0..nu)
+                .map(|j| {
+                    (
+                        r.frames.iter().map(|f| (f.0, f.2[j])).collect(),
+                        PALETTE[j % PALETTE.len()],
+                    )
+                })
+                .collect();
+            let taus: Vec<(Vec<(f64, f64)>, [u8; 3])> = (0..nu)
+                .map(|j| {
+                    (
+                        r.frames.iter().map(|f| (f.0, f.3[j] - entry.tau0[j])).collect(),
+                        PALETTE[j % PALETTE.len()],
+                    )
+                })
+                .collect();
             let (a, (alo, ahi)) = line_plot(&errs, 800, 250, (0.0, 3.1), None);
             let (b, (blo, bhi)) = line_plot(&taus, 800, 250, (0.0, 3.1), None);
             write_png(&out.join("joints.png"), &stack(&[a, b])?)?;
@@ -213,7 +260,12 @@ pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::er
             let times = [0.0, 0.1, 0.2, 0.3, 0.5, 1.0, 2.0];
             let picks: Vec<&[f64]> = times
                 .iter()
-                .filter_map(|t| r.frames.iter().min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs())).map(|f| f.1.as_slice()))
+                .filter_map(|t| {
+                    r.frames
+                        .iter()
+                        .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
+                        .map(|f| f.1.as_slice())
+                })
                 .collect();
             let img = strip(&model, &picks)?;
             write_png(&out.join(format!("strip_{}.png", s.name)), &img)?;
@@ -222,7 +274,10 @@ pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::er
                 s.name, s.name, s.force, r.outcome
             ));
         }
-        if let Some((_, _, _, Ok(r))) = squats.iter().find(|(a, f, g, _)| *a == SQUAT_SHALLOW && *f == 1.0 && *g == SquatGains::FixedInverseDynamics) {
+        if let Some((_, _, _, Ok(r))) = squats
+            .iter()
+            .find(|(a, f, g, _)| *a == SQUAT_SHALLOW && *f == 1.0 && *g == SquatGains::FixedInverseDynamics)
+        {
             let z: Vec<(f64, f64)> = r.trace.iter().map(|x| (x.0, x.1 * 1e3)).collect();
             let zr: Vec<(f64, f64)> = r.trace.iter().map(|x| (x.0, x.2 * 1e3)).collect();
             let (img, (lo, hi)) = line_plot(&[(zr, [160, 160, 160]), (z, PALETTE[0])], 800, 250, (0.0, 5.0), None);
@@ -241,7 +296,8 @@ pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::er
         "pose_change": poses.iter().map(|r| json!({ "report": r.as_ref().ok(), "error": r.as_ref().err() })).collect::<Vec<_>>(),
         "contact_switch": switch.as_ref().map(|r| json!({ "report": r.as_ref().ok(), "error": r.as_ref().err() })),
     });
-    std::fs::write(out.join("results.json"), serde_json::to_string_pretty(&js)? + "\n").map_err(|e| format!("{}: {e}", out.display()))?;
+    std::fs::write(out.join("results.json"), serde_json::to_string_pretty(&js)? + "\n")
+        .map_err(|e| format!("{}: {e}", out.display()))?;
     print!("{md}");
     Ok(())
 }

@@ -46,7 +46,11 @@ pub fn run(robot: &RobotArgs, input: &Path, frames: &[String]) -> Result<(), Box
     let mut frame_ids = Vec::new();
     for name in frames.iter().filter(|n| !n.is_empty()) {
         let id = model.frame_id(name).ok_or_else(|| {
-            format!("{}: --frames: no frame named \"{name}\" in robot \"{}\"", robot.urdf.display(), model.name)
+            format!(
+                "{}: --frames: no frame named \"{name}\" in robot \"{}\"",
+                robot.urdf.display(),
+                model.name
+            )
         })?;
         frame_ids.push((name.clone(), id));
     }
@@ -56,7 +60,10 @@ pub fn run(robot: &RobotArgs, input: &Path, frames: &[String]) -> Result<(), Box
     let mut jac = vec![0.0; 6 * nv];
     for (k, s) in samples.samples.iter().enumerate() {
         let bad = |what: &str, got: usize, want: usize| {
-            format!("{}: samples[{k}].{what}: has {got} values, the robot needs {want}", input.display())
+            format!(
+                "{}: samples[{k}].{what}: has {got} values, the robot needs {want}",
+                input.display()
+            )
         };
         if s.q.len() != model.nq {
             return Err(bad("q", s.q.len(), model.nq).into());

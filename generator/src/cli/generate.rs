@@ -120,7 +120,11 @@ pub fn run(input: &Path, out: &Path, over: &Overrides) -> Result<(), Box<dyn std
                     "    IK correction {:<20} {:+.3e} rad{}",
                     c.name,
                     c.delta,
-                    if c.within_limits { "" } else { " (OUTSIDE its URDF limits)" }
+                    if c.within_limits {
+                        ""
+                    } else {
+                        " (OUTSIDE its URDF limits)"
+                    }
                 );
             }
             for c in &d.cop {
@@ -131,7 +135,11 @@ pub fn run(input: &Path, out: &Path, over: &Overrides) -> Result<(), Box<dyn std
                     c.cop[1],
                     c.fz,
                     c.margin,
-                    if c.inside && c.unilateral { "" } else { " — OUTSIDE the sole or pulling: not a physical equilibrium" }
+                    if c.inside && c.unilateral {
+                        ""
+                    } else {
+                        " — OUTSIDE the sole or pulling: not a physical equilibrium"
+                    }
                 );
             }
         }
@@ -167,5 +175,7 @@ fn tauforge_runtime_gains(
     r: &crate::control::spec::ResolvedReduced,
     effort: &[f64],
 ) -> usize {
-    crate::reduce::law::EngineReduced::<f64>::new(model, &d.controller, r.options.joint_pd, effort).gains().ops_per_tick()
+    crate::reduce::law::EngineReduced::<f64>::new(model, &d.controller, r.options.joint_pd, effort)
+        .gains()
+        .ops_per_tick()
 }

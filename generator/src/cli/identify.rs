@@ -99,8 +99,7 @@ pub fn run(
     opts: &IdentifyOptions,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let cad = load(&robot.urdf, &robot.load_options())?;
-    let text = std::fs::read_to_string(&robot.urdf)
-        .map_err(|e| format!("{}: {e}", robot.urdf.display()))?;
+    let text = std::fs::read_to_string(&robot.urdf).map_err(|e| format!("{}: {e}", robot.urdf.display()))?;
     let mut log = read_log(log_path)?;
     let source = log_path.display().to_string();
     let calibration = if opts.calibrate {
@@ -225,15 +224,7 @@ pub fn run(
     }
     writeln!(md, "\n## Results table\n")?;
     let vals: Vec<_> = val.iter().collect();
-    let table = results_table(
-        &layout,
-        &train,
-        &vals,
-        &prior,
-        &bounds,
-        &sym,
-        &[1e6, 1e3, 1e2],
-    )?;
+    let table = results_table(&layout, &train, &vals, &prior, &bounds, &sym, &[1e6, 1e3, 1e2])?;
     md.push_str(&table.markdown());
     writeln!(md, "\n## Links\n\n| link | CAD mass (kg) | identified (kg) | CAD CoM (m) | identified CoM (m) |\n|---|---|---|---|---|")?;
     for (b, body) in cad.bodies.iter().enumerate() {
@@ -270,8 +261,7 @@ pub fn run(
 mod tests {
     use crate::identify::regressor::tests::humanoid;
     use crate::identify::synthetic::{
-        calibration_log, calibration_poses, log_trial, to_log, true_robot, Excitation, Noise,
-        PoseRanges,
+        calibration_log, calibration_poses, log_trial, to_log, true_robot, Excitation, Noise, PoseRanges,
     };
     use crate::model::urdf::{load, LoadOptions};
     use crate::model::JointKind;
@@ -309,16 +299,9 @@ mod tests {
         log.calibration = calibration_log(&truth, &poses, &noise).unwrap();
         let dir = std::env::temp_dir().join(format!("tauforge-identify-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let (lp, out, rep) = (
-            dir.join("log.json"),
-            dir.join("identified.urdf"),
-            dir.join("report.md"),
-        );
+        let (lp, out, rep) = (dir.join("log.json"), dir.join("identified.urdf"), dir.join("report.md"));
         std::fs::write(&lp, serde_json::to_string(&log).unwrap()).unwrap();
-        let urdf = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../examples/robots/humanoid38.urdf"
-        );
+        let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/robots/humanoid38.urdf");
         crate::cli::run([
             "tauforge",
             "identify",

@@ -8,7 +8,10 @@ use serde_json::json;
 fn kind_str(k: &JointKind) -> (&'static str, Option<[f64; 3]>) {
     match k {
         JointKind::FreeFlyer => ("free_flyer", None),
-        JointKind::Revolute { axis, continuous: false } => ("revolute", Some(*axis)),
+        JointKind::Revolute {
+            axis,
+            continuous: false,
+        } => ("revolute", Some(*axis)),
         JointKind::Revolute { axis, continuous: true } => ("continuous", Some(*axis)),
         JointKind::Prismatic { axis } => ("prismatic", Some(*axis)),
     }
@@ -22,7 +25,11 @@ pub fn to_json(model: &Model) -> serde_json::Value {
         .map(|b| {
             let (kind, axis) = kind_str(&b.kind);
             let mass = b.inertia.mass;
-            let com = if mass > 0.0 { Some(b.inertia.h.map(|h| h / mass)) } else { None };
+            let com = if mass > 0.0 {
+                Some(b.inertia.h.map(|h| h / mass))
+            } else {
+                None
+            };
             json!({
                 "name": b.joint_name, "link": b.link_name, "type": kind, "axis": axis,
                 "parent": b.parent.map(|p| model.bodies[p].link_name.clone()),
@@ -79,7 +86,9 @@ pub fn run(robot: &RobotArgs, as_json: bool) -> Result<(), Box<dyn std::error::E
     );
     for (i, b) in model.bodies.iter().enumerate() {
         let (kind, axis) = kind_str(&b.kind);
-        let axis = axis.map(|a| format!("({:.3} {:.3} {:.3})", a[0], a[1], a[2])).unwrap_or_else(|| "-".into());
+        let axis = axis
+            .map(|a| format!("({:.3} {:.3} {:.3})", a[0], a[1], a[2]))
+            .unwrap_or_else(|| "-".into());
         let parent = b.parent.map(|p| model.bodies[p].link_name.as_str()).unwrap_or("world");
         println!(
             "{:>3} {:<28} {:<11} {:<22} {:>9.4} {:>9} {:>9} {:>8} {:>8}  {} -> {}",
@@ -104,7 +113,10 @@ pub fn run(robot: &RobotArgs, as_json: bool) -> Result<(), Box<dyn std::error::E
             FrameKind::Joint => "joint",
         };
         let t = f.placement.trans;
-        println!("  {:<32} {:<5} on {:<24} at ({:.4} {:.4} {:.4})", f.name, kind, body, t[0], t[1], t[2]);
+        println!(
+            "  {:<32} {:<5} on {:<24} at ({:.4} {:.4} {:.4})",
+            f.name, kind, body, t[0], t[1], t[2]
+        );
     }
     for w in &model.warnings {
         eprintln!("warning: {w}");

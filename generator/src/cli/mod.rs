@@ -195,7 +195,10 @@ where
 {
     let cli = Cli::try_parse_from(args).map_err(|e| {
         // Help and version are not errors.
-        if matches!(e.kind(), clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion) {
+        if matches!(
+            e.kind(),
+            clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion
+        ) {
             let _ = e.print();
             std::process::exit(0);
         }
@@ -204,16 +207,74 @@ where
     match cli.command {
         Command::Inspect { robot, json } => inspect::run(&robot, json),
         Command::Benchmark { config, out, quick } => benchmark::run(&config, &out, quick),
-        Command::Simulate { config, scenario, controller, pose, force, max, dt, delay, noise, json, frequency, amplitude } => {
-            simulate::run(&config, &simulate::SimulateArgs { scenario, controller, pose, force, max, dt, delay, noise, json, frequency, amplitude })
-        }
+        Command::Simulate {
+            config,
+            scenario,
+            controller,
+            pose,
+            force,
+            max,
+            dt,
+            delay,
+            noise,
+            json,
+            frequency,
+            amplitude,
+        } => simulate::run(
+            &config,
+            &simulate::SimulateArgs {
+                scenario,
+                controller,
+                pose,
+                force,
+                max,
+                dt,
+                delay,
+                noise,
+                json,
+                frequency,
+                amplitude,
+            },
+        ),
         Command::Eval { robot, input, frames } => eval::run(&robot, &input, &frames),
-        Command::Identify { robot, log, out, report, max_cond, symmetric, half_window, no_calibrate, imu_frame } => {
-            let opts = identify::IdentifyOptions { max_cond, symmetric, half_window, calibrate: !no_calibrate, imu_frame };
+        Command::Identify {
+            robot,
+            log,
+            out,
+            report,
+            max_cond,
+            symmetric,
+            half_window,
+            no_calibrate,
+            imu_frame,
+        } => {
+            let opts = identify::IdentifyOptions {
+                max_cond,
+                symmetric,
+                half_window,
+                calibrate: !no_calibrate,
+                imu_frame,
+            };
             identify::run(&robot, &log, &out, report.as_deref(), &opts)
         }
-        Command::Generate { input, out, fixed_base, couple_mimic, lenient, scalar, frames, name } => {
-            let over = generate::Overrides { fixed_base, couple_mimic, lenient, scalar, frames, name };
+        Command::Generate {
+            input,
+            out,
+            fixed_base,
+            couple_mimic,
+            lenient,
+            scalar,
+            frames,
+            name,
+        } => {
+            let over = generate::Overrides {
+                fixed_base,
+                couple_mimic,
+                lenient,
+                scalar,
+                frames,
+                name,
+            };
             generate::run(&input, &out, &over)
         }
     }

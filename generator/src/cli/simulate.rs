@@ -51,7 +51,16 @@ fn run_tracking(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::erro
     let cfg = Config::from_toml_file(config)?;
     let model = cfg.load_model()?;
     let c = design(&cfg, &model, false, config)?;
-    let opts = SimOptions { dt: a.dt, delay: a.delay, noise: a.noise.map(|q| Noise { q, v: 10.0 * q, seed: 1 }), ..SimOptions::default() };
+    let opts = SimOptions {
+        dt: a.dt,
+        delay: a.delay,
+        noise: a.noise.map(|q| Noise {
+            q,
+            v: 10.0 * q,
+            seed: 1,
+        }),
+        ..SimOptions::default()
+    };
     let v = match a.scenario.as_str() {
         "squat" => {
             let g = match a.controller.as_str() {
@@ -82,7 +91,10 @@ fn run_tracking(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::erro
         }
     };
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&json!({ "scenario": a.scenario, "controller": a.controller, "report": v }))?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&json!({ "scenario": a.scenario, "controller": a.controller, "report": v }))?
+        );
     } else {
         println!("scenario {}, controller {}", a.scenario, a.controller);
         if let Some(o) = v.as_object() {
@@ -98,16 +110,26 @@ fn run_tracking(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::erro
 /// config re-designed as `kind = "lqr-momentum"` with that kind's default
 /// weights (Mason 2014, eqs. (19)-(27)) and without its reduced
 /// controllers.
-pub fn design(cfg: &Config, model: &crate::model::Model, momentum: bool, config: &Path) -> Result<Controller, Box<dyn std::error::Error>> {
+pub fn design(
+    cfg: &Config,
+    model: &crate::model::Model,
+    momentum: bool,
+    config: &Path,
+) -> Result<Controller, Box<dyn std::error::Error>> {
     let mut cfg = cfg.clone();
     if momentum {
-        let spec = cfg.controller.as_mut().ok_or_else(|| format!("{}: no [controller] table", config.display()))?;
+        let spec = cfg
+            .controller
+            .as_mut()
+            .ok_or_else(|| format!("{}: no [controller] table", config.display()))?;
         spec.kind = crate::control::spec::ControllerKind::LqrMomentum;
         spec.q_pos = None;
         spec.q_vel = None;
         cfg.reduced.clear();
     }
-    Ok(cfg.design_controller(model)?.ok_or_else(|| format!("{}: no [controller] table", config.display()))?)
+    Ok(cfg
+        .design_controller(model)?
+        .ok_or_else(|| format!("{}: no [controller] table", config.display()))?)
 }
 
 /// Runs `simulate`.
@@ -129,7 +151,12 @@ pub fn run(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Er
     let c = design(&cfg, &model, momentum, config)?;
     let law = if momentum { "lqr" } else { a.controller.as_str() };
     let entry = match &a.pose {
-        Some(p) => c.schedule.entries.iter().find(|e| &e.pose == p).ok_or_else(|| format!("--pose {p}: not in the gain table"))?,
+        Some(p) => c
+            .schedule
+            .entries
+            .iter()
+            .find(|e| &e.pose == p)
+            .ok_or_else(|| format!("--pose {p}: not in the gain table"))?,
         None => c.schedule.entries.first().ok_or("empty gain table")?,
     };
     let pol = policy(&model, &c, law, &entry.pose).map_err(|e| format!("--controller {}: {e}", a.controller))?;
@@ -137,7 +164,11 @@ pub fn run(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Er
     let opts = SimOptions {
         dt: a.dt,
         delay: a.delay,
-        noise: a.noise.map(|q| Noise { q, v: 10.0 * q, seed: 1 }),
+        noise: a.noise.map(|q| Noise {
+            q,
+            v: 10.0 * q,
+            seed: 1,
+        }),
         ..SimOptions::default()
     };
     let bench = Bench::new(&model, &entry.q0, feet.clone(), opts, pol)?;
@@ -168,17 +199,46 @@ pub fn run(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Er
         }
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
-        println!("scenario {} ({:.0} N × {:.2} s = {:.1} N·s at {}), controller {}, pose {}", s.name, force, s.duration, force * s.duration, s.frame(&model).map(|f| model.frames[f].name.as_str()).unwrap_or("?"), a.controller, entry.pose);
+        println!(
+            "scenario {} ({:.0} N × {:.2} s = {:.1} N·s at {}), controller {}, pose {}",
+            s.name,
+            force,
+            s.duration,
+            force * s.duration,
+            s.frame(&model).map(|f| model.frames[f].name.as_str()).unwrap_or("?"),
+            a.controller,
+            entry.pose
+        );
         println!("outcome: {:?}", r.outcome);
-        println!("peak CoM error: {:.2} mm, final {:.2} mm", r.peak_com_error * 1e3, r.final_com_error * 1e3);
-        println!("simulated {:.2} s in {:.2} s wall: {:.1}× real time", r.sim_time, r.wall_time + bench.settle_wall, rtf);
-        println!("capture-point bound: J_cp = m·ω·d = {:.1} kg · {:.2} /s · {:.3} m = {:.1} N·s", cp.mass, cp.omega, cp.d, cp.impulse);
+        println!(
+            "peak CoM error: {:.2} mm, final {:.2} mm",
+            r.peak_com_error * 1e3,
+            r.final_com_error * 1e3
+        );
+        println!(
+            "simulated {:.2} s in {:.2} s wall: {:.1}× real time",
+            r.sim_time,
+            r.wall_time + bench.settle_wall,
+            rtf
+        );
+        println!(
+            "capture-point bound: J_cp = m·ω·d = {:.1} kg · {:.2} /s · {:.3} m = {:.1} N·s",
+            cp.mass, cp.omega, cp.d, cp.impulse
+        );
         if let Some((f, runs)) = max {
-            println!("largest rejected: {:.0} N → {:.1} N·s = {:.2} J_cp ({runs} runs)", f, f * s.duration, f * s.duration / cp.impulse);
+            println!(
+                "largest rejected: {:.0} N → {:.1} N·s = {:.2} J_cp ({runs} runs)",
+                f,
+                f * s.duration,
+                f * s.duration / cp.impulse
+            );
         }
         if let crate::sim::controllers::SimPolicy::ReducedQp(p) = &bench.policy {
             let (n, eq, ineq) = p.map.size();
-            println!("QP torque map ({n} variables, {eq} equalities, {ineq} inequalities), all runs: {}", p.stats());
+            println!(
+                "QP torque map ({n} variables, {eq} equalities, {ineq} inequalities), all runs: {}",
+                p.stats()
+            );
         }
     }
     Ok(())
@@ -198,11 +258,17 @@ mod tests {
         cli(&["--scenario", "push-back-150", "--json"]).unwrap();
         let e = cli(&["--scenario", "push-nowhere"]).unwrap_err().to_string();
         assert!(e.contains("push-nowhere") && e.contains("push-back"), "{e}");
-        let e = cli(&["--scenario", "push-back", "--controller", "k9"]).unwrap_err().to_string();
+        let e = cli(&["--scenario", "push-back", "--controller", "k9"])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("k9") && e.contains("k5"), "{e}");
-        let e = cli(&["--scenario", "push-back", "--dt", "0.002"]).unwrap_err().to_string();
+        let e = cli(&["--scenario", "push-back", "--dt", "0.002"])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("dt"), "{e}");
-        let e = cli(&["--scenario", "squat", "--controller", "k5"]).unwrap_err().to_string();
+        let e = cli(&["--scenario", "squat", "--controller", "k5"])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("k5") && e.contains("lqr-id"), "{e}");
     }
 }

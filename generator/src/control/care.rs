@@ -110,11 +110,7 @@ pub fn solve_care(
 
     // 1. Weight balancing.
     let (qn, gn) = (q.norm(), g.norm());
-    let tau = if qn > 0.0 && gn > 0.0 {
-        (qn / gn).sqrt()
-    } else {
-        1.0
-    };
+    let tau = if qn > 0.0 && gn > 0.0 { (qn / gn).sqrt() } else { 1.0 };
     let gs = &g * tau;
     let qs = &q / tau;
 
@@ -128,15 +124,11 @@ pub fn solve_care(
 
     // 3. Stable invariant subspace → X (least squares).
     let mut lhs = DMatrix::<f64>::zeros(2 * n, n);
-    lhs.view_mut((0, 0), (n, n))
-        .copy_from(&z.view((0, n), (n, n)));
-    lhs.view_mut((n, 0), (n, n))
-        .copy_from(&z.view((n, n), (n, n)));
+    lhs.view_mut((0, 0), (n, n)).copy_from(&z.view((0, n), (n, n)));
+    lhs.view_mut((n, 0), (n, n)).copy_from(&z.view((n, n), (n, n)));
     let mut rhs = DMatrix::<f64>::zeros(2 * n, n);
-    rhs.view_mut((0, 0), (n, n))
-        .copy_from(&z.view((0, 0), (n, n)));
-    rhs.view_mut((n, 0), (n, n))
-        .copy_from(&z.view((n, 0), (n, n)));
+    rhs.view_mut((0, 0), (n, n)).copy_from(&z.view((0, 0), (n, n)));
+    rhs.view_mut((n, 0), (n, n)).copy_from(&z.view((n, 0), (n, n)));
     for i in 0..n {
         lhs[(n + i, i)] += 1.0;
         rhs[(i, i)] += 1.0;
@@ -233,9 +225,9 @@ fn hamiltonian_sign(mut z: DMatrix<f64>) -> Result<(DMatrix<f64>, usize), Contro
             }
             logdet += d.ln();
         }
-        let inv = lu.try_inverse().ok_or_else(|| {
-            ControlError::NoStabilizingSolution("singular sign-function iterate".into())
-        })?;
+        let inv = lu
+            .try_inverse()
+            .ok_or_else(|| ControlError::NoStabilizingSolution("singular sign-function iterate".into()))?;
         let c = if scaling && it <= SCALED_ITERATIONS {
             (logdet / dim as f64).exp()
         } else {
@@ -247,9 +239,7 @@ fn hamiltonian_sign(mut z: DMatrix<f64>) -> Result<(DMatrix<f64>, usize), Contro
         next = neg_j_mul(&w, n);
         let nn = next.norm();
         if !nn.is_finite() {
-            return Err(ControlError::NoStabilizingSolution(
-                "sign iteration diverged".into(),
-            ));
+            return Err(ControlError::NoStabilizingSolution("sign iteration diverged".into()));
         }
         let change = (&next - &z).norm() / nn;
         z = next;
@@ -296,9 +286,7 @@ fn least_squares(m: DMatrix<f64>, rhs: DMatrix<f64>) -> Result<DMatrix<f64>, Con
     let scale = m.norm();
     let qr = m.qr();
     let r = qr.r();
-    let min_diag = (0..ncols)
-        .map(|i| r[(i, i)].abs())
-        .fold(f64::INFINITY, f64::min);
+    let min_diag = (0..ncols).map(|i| r[(i, i)].abs()).fold(f64::INFINITY, f64::min);
     if !(min_diag > 1e3 * f64::EPSILON * scale) {
         return Err(ControlError::NoStabilizingSolution(
             "stable invariant subspace is not (numerically) a graph [I; X]: not stabilizable/detectable, \
@@ -322,12 +310,7 @@ pub(crate) struct CareResidual {
 }
 
 /// Residual of `AᵀX + XA − XGX + Q = 0` for a symmetric `X`.
-pub(crate) fn care_residual(
-    a: &DMatrix<f64>,
-    g: &DMatrix<f64>,
-    q: &DMatrix<f64>,
-    x: &DMatrix<f64>,
-) -> CareResidual {
+pub(crate) fn care_residual(a: &DMatrix<f64>, g: &DMatrix<f64>, q: &DMatrix<f64>, x: &DMatrix<f64>) -> CareResidual {
     let atx = a.transpose() * x;
     let xgx = x * g * x;
     let matrix = &atx + atx.transpose() - &xgx + q;
@@ -351,10 +334,7 @@ mod tests {
 
     fn assert_psd(x: &DMatrix<f64>, what: &str) {
         let min_eig = x.clone().symmetric_eigen().eigenvalues.min();
-        assert!(
-            min_eig > -1e-9 * x.norm(),
-            "{what}: X not PSD ({min_eig:e})"
-        );
+        assert!(min_eig > -1e-9 * x.norm(), "{what}: X not PSD ({min_eig:e})");
     }
 
     #[test]
@@ -398,9 +378,7 @@ mod tests {
         for &n in &[10usize, 40, 110] {
             // A third of the real modes unstable, m = n/5 inputs.
             let m = (n / 5).max(1);
-            let real: Vec<f64> = (0..n - 6)
-                .map(|k| 3.0 * k as f64 / n as f64 - 2.0)
-                .collect();
+            let real: Vec<f64> = (0..n - 6).map(|k| 3.0 * k as f64 / n as f64 - 2.0).collect();
             let a = with_spectrum(&mut g, &real, &[(0.3, 2.0), (-0.2, 5.0), (1.0, 0.5)]);
             let b = rand_mat(&mut g, n, m);
             let c = rand_mat(&mut g, n / 2, n);
@@ -411,9 +389,7 @@ mod tests {
             assert!(sol.closed_loop_max_real < 0.0);
             assert_psd(&sol.x, "random");
             // K really is R⁻¹BᵀX.
-            assert!(
-                (&r * &sol.k - b.transpose() * &sol.x).norm() < 1e-10 * (b.norm() * sol.x.norm())
-            );
+            assert!((&r * &sol.k - b.transpose() * &sol.x).norm() < 1e-10 * (b.norm() * sol.x.norm()));
         }
     }
 
@@ -442,13 +418,7 @@ mod tests {
         let a = ill_conditioned_a(&mut g, n);
         let b = rand_mat(&mut g, n, 27);
         let t0 = std::time::Instant::now();
-        let sol = solve_care(
-            &a,
-            &b,
-            &DMatrix::identity(n, n),
-            &(DMatrix::identity(27, 27) * 1e-2),
-        )
-        .unwrap();
+        let sol = solve_care(&a, &b, &DMatrix::identity(n, n), &(DMatrix::identity(27, 27) * 1e-2)).unwrap();
         let secs = t0.elapsed().as_secs_f64();
         assert!(sol.residual_rel < 1e-8, "{:e}", sol.residual_rel);
         // Speed is a benchmark's business, not a test's: printed only.
@@ -467,19 +437,16 @@ mod tests {
             let mut blk = DMatrix::<f64>::zeros(n, n);
             blk.view_mut((0, 0), (nc, nc))
                 .copy_from(&with_spectrum(&mut g, &real, &[]));
-            blk.view_mut((0, nc), (nc, nu))
-                .copy_from(&rand_mat(&mut g, nc, nu));
+            blk.view_mut((0, nc), (nc, nu)).copy_from(&rand_mat(&mut g, nc, nu));
             let unc: Vec<f64> = (0..nu).map(|k| -0.05 - 0.5 * k as f64).collect();
             blk.view_mut((nc, nc), (nu, nu))
                 .copy_from(&with_spectrum(&mut g, &unc, &[]));
             let mut bb = DMatrix::<f64>::zeros(n, m);
-            bb.view_mut((0, 0), (nc, m))
-                .copy_from(&rand_mat(&mut g, nc, m));
+            bb.view_mut((0, 0), (nc, m)).copy_from(&rand_mat(&mut g, nc, m));
             let t = rand_orth(&mut g, n);
             let a = &t * blk * t.transpose();
             let b = &t * bb;
-            let sol =
-                solve_care(&a, &b, &DMatrix::identity(n, n), &DMatrix::identity(m, m)).unwrap();
+            let sol = solve_care(&a, &b, &DMatrix::identity(n, n), &DMatrix::identity(m, m)).unwrap();
             assert!(sol.residual_rel < 1e-9, "n={n}: {:e}", sol.residual_rel);
             assert!(sol.closed_loop_max_real < 0.0);
             // The slowest uncontrollable mode (−0.05) is still there.

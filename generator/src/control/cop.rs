@@ -137,9 +137,8 @@ fn convex_hull(points: &[[f64; 2]]) -> Vec<[f64; 2]> {
     if p.len() < 3 {
         return p;
     }
-    let cross = |o: &[f64; 2], a: &[f64; 2], b: &[f64; 2]| {
-        (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-    };
+    let cross =
+        |o: &[f64; 2], a: &[f64; 2], b: &[f64; 2]| (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0]);
     let mut hull: Vec<[f64; 2]> = Vec::with_capacity(2 * p.len());
     for pass in 0..2 {
         let start = hull.len();
@@ -149,9 +148,7 @@ fn convex_hull(points: &[[f64; 2]]) -> Vec<[f64; 2]> {
             Box::new(p.iter().rev())
         };
         for x in iter {
-            while hull.len() >= start + 2
-                && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], x) <= 0.0
-            {
+            while hull.len() >= start + 2 && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], x) <= 0.0 {
                 hull.pop();
             }
             hull.push(*x);
@@ -196,10 +193,7 @@ pub fn centers_of_pressure(
     if !force.iter().all(|x| x.is_finite()) {
         return Err(CopError::NonFinite);
     }
-    let nflat = contacts
-        .iter()
-        .filter(|c| matches!(c, Contact::Flat6D { .. }))
-        .count();
+    let nflat = contacts.iter().filter(|c| matches!(c, Contact::Flat6D { .. })).count();
     if soles.len() != nflat {
         return Err(CopError::SoleCount {
             expected: nflat,
@@ -219,10 +213,7 @@ pub fn centers_of_pressure(
         if hull.len() < 3 {
             return Err(CopError::BadSole {
                 index,
-                reason: format!(
-                    "{} corners span no polygon (need ≥ 3 not collinear)",
-                    s.corners.len()
-                ),
+                reason: format!("{} corners span no polygon (need ≥ 3 not collinear)", s.corners.len()),
             });
         }
         hulls.push(hull);

@@ -28,10 +28,7 @@ use nalgebra::{DMatrix, DVector};
 
 /// `Q = TᵀQ̂T` (eqs. (17)–(18)) for a task map `T` (k × n) and a symmetric
 /// task weight `Q̂` (k × k). The result is exactly symmetric.
-pub fn task_space_cost(
-    t: &DMatrix<f64>,
-    q_hat: &DMatrix<f64>,
-) -> Result<DMatrix<f64>, ControlError> {
+pub fn task_space_cost(t: &DMatrix<f64>, q_hat: &DMatrix<f64>) -> Result<DMatrix<f64>, ControlError> {
     check_finite("T", t)?;
     check_finite("Q̂", q_hat)?;
     super::check_shape("Q̂", q_hat, (t.nrows(), t.nrows()))?;
@@ -125,10 +122,7 @@ impl MomentumWeights {
 
 /// The centroidal momentum matrix at `q`: `(A_G (6 × NV, rows [linear;
 /// angular about the CoM]), total mass, CoM)`.
-pub fn centroidal_momentum(
-    model: &Model,
-    q: &[f64],
-) -> Result<(DMatrix<f64>, f64, [f64; 3]), LinearizeError> {
+pub fn centroidal_momentum(model: &Model, q: &[f64]) -> Result<(DMatrix<f64>, f64, [f64; 3]), LinearizeError> {
     check_q(model, q)?;
     let mut data = Data::<f64>::new(model);
     let ag = centroidal_momentum_matrix(model, &mut data, q);
@@ -165,11 +159,7 @@ impl MomentumCost {
 /// The LQR-momentum state cost at the static pose `q0` (eqs. (19)–(27),
 /// see the module doc). Requires a free-flyer model; weights finite and
 /// `≥ 0` (the input weight `R > 0` is checked by the design).
-pub fn momentum_cost(
-    model: &Model,
-    q0: &[f64],
-    w: &MomentumWeights,
-) -> Result<MomentumCost, LinearizeError> {
+pub fn momentum_cost(model: &Model, q0: &[f64], w: &MomentumWeights) -> Result<MomentumCost, LinearizeError> {
     floating_base(model)?;
     w.validate()?;
     let (a_g, mass, com) = centroidal_momentum(model, q0)?;
@@ -187,16 +177,8 @@ pub fn momentum_cost(
     let mut q_r = DVector::zeros(2 * nv);
     for i in 0..nv {
         let base = i < 6;
-        q_r[i] = if base {
-            w.reg_base_pos
-        } else {
-            w.reg_joint_pos
-        };
-        q_r[nv + i] = if base {
-            w.reg_base_vel
-        } else {
-            w.reg_joint_vel
-        };
+        q_r[i] = if base { w.reg_base_pos } else { w.reg_joint_pos };
+        q_r[nv + i] = if base { w.reg_base_vel } else { w.reg_joint_vel };
     }
     let mut q = DMatrix::from_diagonal(&q_r);
     {
@@ -237,15 +219,11 @@ mod tests {
         let xh = &t * &x;
         assert!(((x.transpose() * &q * &x)[0] - (xh.transpose() * &qh * &xh)[0]).abs() < 1e-14);
         assert!(task_space_cost(&t, &DMatrix::zeros(3, 3)).is_err());
-        assert!(
-            task_space_cost(&t, &DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 0.0, 1.0])).is_err()
-        );
+        assert!(task_space_cost(&t, &DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 0.0, 1.0])).is_err());
 
         // A bent pose with a tilted base.
         let (model, l, r) = humanoid();
-        let joints: Vec<f64> = (0..model.nq - 7)
-            .map(|i| 0.3 * ((i as f64) * 1.7).sin())
-            .collect();
+        let joints: Vec<f64> = (0..model.nq - 7).map(|i| 0.3 * ((i as f64) * 1.7).sin()).collect();
         let q0 = nominal_pose_on_ground(&model, &joints, l, &[r]).unwrap().q;
         let nv = model.nv;
         let c = momentum_cost(&model, &q0, &MomentumWeights::default()).unwrap();

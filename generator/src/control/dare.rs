@@ -81,11 +81,7 @@ pub fn solve_dare(
     let (n, _m, q, r, chol_r) = check_riccati_inputs(a, b, q, r)?;
     let g = gain_gramian(b, &chol_r)?;
     let (qn, gn) = (q.norm(), g.norm());
-    let tau = if qn > 0.0 && gn > 0.0 {
-        (qn / gn).sqrt()
-    } else {
-        1.0
-    };
+    let tau = if qn > 0.0 && gn > 0.0 { (qn / gn).sqrt() } else { 1.0 };
 
     let (h, doubling_steps) = sda(a, &g * tau, &q / tau, n)?;
     let mut x = h * tau;
@@ -158,12 +154,8 @@ fn sda(
     for it in 1..=MAX_DOUBLING_STEPS {
         let w = &ident + &g * &h;
         let lu = w.lu();
-        let w_a = lu.solve(&ak).ok_or(ControlError::Singular {
-            what: "I + GH in SDA",
-        })?;
-        let w_g = lu.solve(&g).ok_or(ControlError::Singular {
-            what: "I + GH in SDA",
-        })?;
+        let w_a = lu.solve(&ak).ok_or(ControlError::Singular { what: "I + GH in SDA" })?;
+        let w_g = lu.solve(&g).ok_or(ControlError::Singular { what: "I + GH in SDA" })?;
         let h_next = sym(&(&h + ak.transpose() * &h * &w_a));
         g = sym(&(&g + &ak * w_g * ak.transpose()));
         ak = &ak * w_a;
@@ -173,11 +165,7 @@ fn sda(
                 "doubling iteration diverged".into(),
             ));
         }
-        let change = if hn > 0.0 {
-            (&h_next - &h).norm() / hn
-        } else {
-            0.0
-        };
+        let change = if hn > 0.0 { (&h_next - &h).norm() / hn } else { 0.0 };
         h = h_next;
         // `Aₖ` decays like `ρ(A − BK)^{2ᵏ}` and carries what `Hₖ` still
         // misses, so the iteration has converged once `Aₖ` is negligible.
@@ -258,11 +246,7 @@ mod tests {
             let p: f64 = r - a * a * r - q * b * b;
             let x = (-p + (p * p + 4.0 * b * b * q * r).sqrt()) / (2.0 * b * b);
             let sol = solve_dare(&scalar(a), &scalar(b), &scalar(q), &scalar(r)).unwrap();
-            assert!(
-                (sol.x[(0, 0)] - x).abs() < 1e-13 * x,
-                "{} vs {x}",
-                sol.x[(0, 0)]
-            );
+            assert!((sol.x[(0, 0)] - x).abs() < 1e-13 * x, "{} vs {x}", sol.x[(0, 0)]);
             let k = b * x * a / (r + b * b * x);
             assert!((sol.k[(0, 0)] - k).abs() < 1e-13 * k.abs().max(1.0));
             assert!((sol.spectral_radius - (a - b * k).abs()).abs() < 1e-13);
@@ -275,20 +259,14 @@ mod tests {
         for &n in &[10usize, 40, 110] {
             let m = (n / 5).max(1);
             // Eigenvalues inside and outside the unit circle.
-            let real: Vec<f64> = (0..n - 4)
-                .map(|k| 1.6 * (k as f64 / n as f64) - 0.7)
-                .collect();
+            let real: Vec<f64> = (0..n - 4).map(|k| 1.6 * (k as f64 / n as f64) - 0.7).collect();
             let a = with_spectrum(&mut g, &real, &[(0.9, 0.6), (-0.2, 1.1)]);
             let b = rand_mat(&mut g, n, m);
             let c = rand_mat(&mut g, n / 2, n);
             let q = c.transpose() * c + DMatrix::identity(n, n) * 1e-3;
             let r = rand_spd(&mut g, m);
             let sol = solve_dare(&a, &b, &q, &r).unwrap();
-            assert!(
-                sol.residual_rel < 1e-12,
-                "n={n} residual {:e}",
-                sol.residual_rel
-            );
+            assert!(sol.residual_rel < 1e-12, "n={n} residual {:e}", sol.residual_rel);
             assert!(sol.spectral_radius < 1.0);
             let min_eig = sol.x.clone().symmetric_eigen().eigenvalues.min();
             assert!(min_eig > -1e-10 * sol.x.norm(), "X not PSD: {min_eig:e}");
@@ -353,14 +331,8 @@ mod tests {
             let d = solve_dare(&ad, &bd, &(&q * dt), &(&r * dt)).unwrap();
             let ek = (&d.k - &c.k).norm() / c.k.norm();
             let ex = (&d.x - &c.x).norm() / c.x.norm();
-            assert!(
-                ek < 20.0 * dt && ex < 20.0 * dt,
-                "dt={dt}: K err {ek:e}, X err {ex:e}"
-            );
-            assert!(
-                ek < prev / 5.0,
-                "no O(dt) convergence: {ek:e} after {prev:e}"
-            );
+            assert!(ek < 20.0 * dt && ex < 20.0 * dt, "dt={dt}: K err {ek:e}, X err {ex:e}");
+            assert!(ek < prev / 5.0, "no O(dt) convergence: {ek:e} after {prev:e}");
             prev = ek;
         }
     }

@@ -15,12 +15,11 @@ use super::cop::{centers_of_pressure, CenterOfPressure, CopError, SoleGeometry};
 use super::costs::{momentum_cost, MomentumWeights};
 use super::discretize::eigenvalues;
 use super::linearize::{
-    kinetic_energy_projection, linearize, static_feedforward, FeedForward, Linearization,
-    LinearizeError, Projection, DEFAULT_EPSILON,
+    kinetic_energy_projection, linearize, static_feedforward, FeedForward, Linearization, LinearizeError, Projection,
+    DEFAULT_EPSILON,
 };
 use super::lqr::{
-    condition_numbers, lqr_continuous, lqr_sampled, lqr_sampled_cross, LqrDesign, SampledDesign,
-    SampledLqr,
+    condition_numbers, lqr_continuous, lqr_sampled, lqr_sampled_cross, LqrDesign, SampledDesign, SampledLqr,
 };
 use super::realization::{controllable_subspace, RankTolerance, Realization};
 use super::svd::singular_values;
@@ -262,11 +261,7 @@ fn census_and_cond(a: &DMatrix<f64>) -> Result<(SingularCensus, (f64, f64)), Lin
     let sv = singular_values(a)?;
     let c = census_of(&sv, a.nrows());
     let smin = sv.last().copied().unwrap_or(0.0);
-    let cond = if smin > 0.0 {
-        c.sigma_max / smin
-    } else {
-        f64::INFINITY
-    };
+    let cond = if smin > 0.0 { c.sigma_max / smin } else { f64::INFINITY };
     let cond_nz = if c.cond_nonzero.is_finite() && c.sigma_max > 0.0 {
         c.cond_nonzero
     } else {
@@ -282,12 +277,7 @@ fn census_of(sv: &[f64], n: usize) -> SingularCensus {
     let sig = SIGNIFICANT_RTOL * smax;
     let roundoff = sv.iter().filter(|&&s| s <= floor).count();
     let significant = sv.iter().filter(|&&s| s > sig).count();
-    let min_above = |t: f64| {
-        sv.iter()
-            .copied()
-            .filter(|&s| s > t)
-            .fold(f64::INFINITY, f64::min)
-    };
+    let min_above = |t: f64| sv.iter().copied().filter(|&s| s > t).fold(f64::INFINITY, f64::min);
     SingularCensus {
         sigma_max: smax,
         roundoff,
@@ -379,8 +369,13 @@ pub fn design_lqr(
         }
         StateCost::Momentum(w) => momentum_cost(model, q0, w)?.q,
     };
-    if !opts.r_scale.is_empty() && (opts.r_scale.len() != nu || opts.r_scale.iter().any(|x| !(*x > 0.0 && x.is_finite()))) {
-        return Err(LinearizeError::InvalidArgument(format!("r_scale: {} factors for {nu} torques, each must be finite and > 0", opts.r_scale.len())));
+    if !opts.r_scale.is_empty()
+        && (opts.r_scale.len() != nu || opts.r_scale.iter().any(|x| !(*x > 0.0 && x.is_finite())))
+    {
+        return Err(LinearizeError::InvalidArgument(format!(
+            "r_scale: {} factors for {nu} torques, each must be finite and > 0",
+            opts.r_scale.len()
+        )));
     }
     let mut r = if opts.r_scale.is_empty() {
         DMatrix::identity(nu, nu) * opts.r
@@ -407,14 +402,7 @@ pub fn design_lqr(
     let (reduced, sampled) = match opts.dt {
         Some(dt) => {
             let s = match &wrench {
-                None => lqr_sampled(
-                    &realization.a_r,
-                    &realization.b_r,
-                    &q_r,
-                    &r,
-                    dt,
-                    opts.method,
-                )?,
+                None => lqr_sampled(&realization.a_r, &realization.b_r, &q_r, &r, dt, opts.method)?,
                 Some(w) => lqr_sampled_cross(
                     &realization.a_r,
                     &realization.b_r,
@@ -428,31 +416,19 @@ pub fn design_lqr(
             (s.continuous.clone(), Some(s))
         }
         None => (
-            Some(lqr_continuous(
-                &realization.a_r,
-                &realization.b_r,
-                &q_r,
-                &r,
-            )?),
+            Some(lqr_continuous(&realization.a_r, &realization.b_r, &q_r, &r)?),
             None,
         ),
     };
     let (k_reduced, riccati_residual) = match (&reduced, &sampled) {
         (Some(c), _) => (c.k.clone(), c.residual_rel),
         (None, Some(s)) => (s.k.clone(), s.residual_rel),
-        (None, None) => {
-            return Err(LinearizeError::InvalidArgument(
-                "design produced no gain".into(),
-            ))
-        }
+        (None, None) => return Err(LinearizeError::InvalidArgument("design produced no gain".into())),
     };
     let t6 = Instant::now();
     let cl = match &reduced {
         Some(c) => c.closed_loop_eigenvalues.clone(),
-        None => eigenvalues(
-            "A_r − B_rK_r",
-            &(&realization.a_r - &realization.b_r * &k_reduced),
-        )?,
+        None => eigenvalues("A_r − B_rK_r", &(&realization.a_r - &realization.b_r * &k_reduced))?,
     };
     let closed_loop_max_real = cl.iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max);
     let fastest_pole = cl.iter().map(|l| l.norm()).fold(0.0, f64::max);
@@ -541,9 +517,16 @@ mod tests {
         );
         println!(
             "cond(A) unprojected (full, nonzero) = {:.3e}, {:.3e}; projected = {:.3e}, {:.3e}; cond(A_r) = {:.3e}",
-            d.cond_a_unprojected.0, d.cond_a_unprojected.1, d.cond_a_projected.0, d.cond_a_projected.1, d.cond_a_reduced
+            d.cond_a_unprojected.0,
+            d.cond_a_unprojected.1,
+            d.cond_a_projected.0,
+            d.cond_a_projected.1,
+            d.cond_a_reduced
         );
-        println!("census unprojected {:?}\ncensus projected   {:?}\nconstraint leak ‖(I−P)Γ‖/‖Γ‖ = {:.3e}", d.census_unprojected, d.census_projected, d.constraint_leak);
+        println!(
+            "census unprojected {:?}\ncensus projected   {:?}\nconstraint leak ‖(I−P)Γ‖/‖Γ‖ = {:.3e}",
+            d.census_unprojected, d.census_projected, d.constraint_leak
+        );
         // The projection removes the "small but not zero" singular values
         // that are constraint noise: what stays small is the physical
         // zero-stiffness directions of Γ inside null(J_c).
@@ -635,9 +618,7 @@ mod tests {
         assert!(d.riccati_residual <= 1e-9 && d.closed_loop_max_real < 0.0);
         // A bent pose (both soles held where the joints put them).
         let (_, l, r) = crate::control::linearize::tests::humanoid();
-        let joints: Vec<f64> = (0..model.nq - 7)
-            .map(|i| 0.3 * ((i as f64) * 1.7).sin())
-            .collect();
+        let joints: Vec<f64> = (0..model.nq - 7).map(|i| 0.3 * ((i as f64) * 1.7).sin()).collect();
         let qb = crate::control::linearize::nominal_pose_on_ground(&model, &joints, l, &[r])
             .unwrap()
             .q;
@@ -697,11 +678,7 @@ mod tests {
         };
         let t = Instant::now();
         let d = design_lqr(&model, &q0, &contacts, &opts).unwrap();
-        report(
-            "humanoid38 LQR-momentum (CARE, 1 kHz check)",
-            &d,
-            t.elapsed(),
-        );
+        report("humanoid38 LQR-momentum (CARE, 1 kHz check)", &d, t.elapsed());
         check(&d, nv, 12);
         assert!(d.reduced.is_some() && d.method == SampledDesign::ContinuousChecked);
         assert_eq!(d.cop.len(), 2);
@@ -729,16 +706,13 @@ mod tests {
 
     #[test]
     fn design_talos_reduced_half_sitting() {
-        use crate::control::nominal::{
-            nominal_pose_flat, tests::talos_half_sitting, NominalOptions,
-        };
+        use crate::control::nominal::{nominal_pose_flat, tests::talos_half_sitting, NominalOptions};
         let Some((model, joints, l, r)) = talos_half_sitting() else {
             return;
         };
         let nv = model.nv;
         let contacts = vec![Contact::Flat6D { frame: l }, Contact::Flat6D { frame: r }];
-        let pose =
-            nominal_pose_flat(&model, &joints, &contacts, &NominalOptions::default()).unwrap();
+        let pose = nominal_pose_flat(&model, &joints, &contacts, &NominalOptions::default()).unwrap();
         // Talos's sole: 0.2 m × 0.13 m about the sole frame (the common
         // TSID/Crocoddyl values lxp = lxn = 0.1, lyp = lyn = 0.065).
         let sole = crate::control::cop::SoleGeometry::rectangle(0.2, 0.13);
@@ -754,11 +728,7 @@ mod tests {
             let t = Instant::now();
             let d = design_lqr(&model, &pose.q, &contacts, &opts).unwrap();
             let elapsed = t.elapsed();
-            report(
-                &format!("talos_reduced half-sitting, {what} cost"),
-                &d,
-                elapsed,
-            );
+            report(&format!("talos_reduced half-sitting, {what} cost"), &d, elapsed);
             check(&d, nv, 12);
             assert!(d.cop.iter().all(|c| c.inside && c.unilateral));
             // Target ≤ 1 s per pose: reported (here and by `tauforge
@@ -778,8 +748,7 @@ mod tests {
     ) -> (f64, f64, f64) {
         let nv = d.linearization.phi0.nrows();
         let mut x = DVector::zeros(2 * nv);
-        x.rows_mut(nv, nv)
-            .copy_from(&(d.linearization.phi0.column(0) * p));
+        x.rows_mut(nv, nv).copy_from(&(d.linearization.phi0.column(0) * p));
         let v = &d.realization.basis;
         let s = d.sampled.as_ref().unwrap();
         let dt = s.dt;
@@ -819,11 +788,7 @@ mod tests {
         };
         let dz = design_lqr(&model, &q0, &contacts, &z).unwrap();
         assert!(dz.wrench.is_none());
-        assert!(dz
-            .k
-            .iter()
-            .zip(d0.k.iter())
-            .all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert!(dz.k.iter().zip(d0.k.iter()).all(|(a, b)| a.to_bits() == b.to_bits()));
         let mut data = Data::new(&model);
         let tau0: Vec<f64> = d0.feedforward.tau.iter().copied().collect();
         let lin = linearize_wrench(
@@ -918,9 +883,15 @@ mod tests {
         };
         assert!(design_lqr(&model, &q0, &contacts, &bad).is_err());
         // r_scale: NU factors, each > 0.
-        let bad = DesignOptions { r_scale: vec![1.0; 3], ..Default::default() };
+        let bad = DesignOptions {
+            r_scale: vec![1.0; 3],
+            ..Default::default()
+        };
         assert!(design_lqr(&model, &q0, &contacts, &bad).is_err());
-        let bad = DesignOptions { r_scale: vec![-1.0; model.nv - 6], ..Default::default() };
+        let bad = DesignOptions {
+            r_scale: vec![-1.0; model.nv - 6],
+            ..Default::default()
+        };
         assert!(design_lqr(&model, &q0, &contacts, &bad).is_err());
         assert!(design_lqr(&model, &q0[1..], &contacts, &DesignOptions::default()).is_err());
         assert!(design_lqr(&model, &q0, &[], &DesignOptions::default()).is_err());

@@ -16,9 +16,7 @@ use nalgebra::{Complex, DMatrix};
 /// Padé coefficients `b_k` (Higham 2005, Table 10.4 / eq. (2.2)).
 const PADE3: [f64; 4] = [120.0, 60.0, 12.0, 1.0];
 const PADE5: [f64; 6] = [30240.0, 15120.0, 3360.0, 420.0, 30.0, 1.0];
-const PADE7: [f64; 8] = [
-    17297280.0, 8648640.0, 1995840.0, 277200.0, 25200.0, 1512.0, 56.0, 1.0,
-];
+const PADE7: [f64; 8] = [17297280.0, 8648640.0, 1995840.0, 277200.0, 25200.0, 1512.0, 56.0, 1.0];
 const PADE9: [f64; 10] = [
     17643225600.0,
     8821612800.0,
@@ -103,11 +101,7 @@ pub fn expm(a: &DMatrix<f64>) -> Result<DMatrix<f64>, ControlError> {
 
 /// `r_m(A) = (V − U)⁻¹(V + U)` for `m ≤ 9`, with
 /// `U = A Σ_{k odd} b_k A^{k−1}` and `V = Σ_{k even} b_k A^k`.
-fn pade_low(
-    a: &DMatrix<f64>,
-    b: &[f64],
-    ident: &DMatrix<f64>,
-) -> Result<DMatrix<f64>, ControlError> {
+fn pade_low(a: &DMatrix<f64>, b: &[f64], ident: &DMatrix<f64>) -> Result<DMatrix<f64>, ControlError> {
     let m = b.len() - 1;
     let a2 = a * a;
     let mut u = ident * b[1];
@@ -128,17 +122,9 @@ fn pade13(a: &DMatrix<f64>, ident: &DMatrix<f64>) -> Result<DMatrix<f64>, Contro
     let a2 = a * a;
     let a4 = &a2 * &a2;
     let a6 = &a4 * &a2;
-    let u_inner = &a6 * (&a6 * b[13] + &a4 * b[11] + &a2 * b[9])
-        + &a6 * b[7]
-        + &a4 * b[5]
-        + &a2 * b[3]
-        + ident * b[1];
+    let u_inner = &a6 * (&a6 * b[13] + &a4 * b[11] + &a2 * b[9]) + &a6 * b[7] + &a4 * b[5] + &a2 * b[3] + ident * b[1];
     let u = a * u_inner;
-    let v = &a6 * (&a6 * b[12] + &a4 * b[10] + &a2 * b[8])
-        + &a6 * b[6]
-        + &a4 * b[4]
-        + &a2 * b[2]
-        + ident * b[0];
+    let v = &a6 * (&a6 * b[12] + &a4 * b[10] + &a2 * b[8]) + &a6 * b[6] + &a4 * b[4] + &a2 * b[2] + ident * b[0];
     solve_pade(&u, &v)
 }
 
@@ -152,11 +138,7 @@ fn solve_pade(u: &DMatrix<f64>, v: &DMatrix<f64>) -> Result<DMatrix<f64>, Contro
 /// Zero-order-hold discretization with period `dt > 0`: returns
 /// `(A_d, B_d) = (e^{A dt}, ∫₀^dt e^{As} ds B)` from the exponential of the
 /// block matrix `[[A, B], [0, 0]]·dt`.
-pub fn zoh(
-    a: &DMatrix<f64>,
-    b: &DMatrix<f64>,
-    dt: f64,
-) -> Result<(DMatrix<f64>, DMatrix<f64>), ControlError> {
+pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, dt: f64) -> Result<(DMatrix<f64>, DMatrix<f64>), ControlError> {
     check_finite("A", a)?;
     check_finite("B", b)?;
     let n = check_square("A", a)?;
@@ -186,10 +168,7 @@ pub fn zoh(
 /// All eigenvalues of a square matrix, from its real Schur form (nalgebra's
 /// Francis double-shift QR, without balancing), in Schur order. `what`
 /// names the matrix in an error.
-pub fn eigenvalues(
-    what: &'static str,
-    m: &DMatrix<f64>,
-) -> Result<Vec<Complex<f64>>, ControlError> {
+pub fn eigenvalues(what: &'static str, m: &DMatrix<f64>) -> Result<Vec<Complex<f64>>, ControlError> {
     check_finite(what, m)?;
     let n = check_square(what, m)?;
     let (_, t) = real_schur(what, m)?;
@@ -221,10 +200,7 @@ pub fn eigenvalues(
 
 /// Spectral radius `ρ(M) = max |λ(M)|`.
 pub fn spectral_radius(m: &DMatrix<f64>) -> Result<f64, ControlError> {
-    Ok(eigenvalues("M", m)?
-        .iter()
-        .map(|l| l.norm())
-        .fold(0.0, f64::max))
+    Ok(eigenvalues("M", m)?.iter().map(|l| l.norm()).fold(0.0, f64::max))
 }
 
 #[cfg(test)]
@@ -243,18 +219,11 @@ mod tests {
         let d = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![-2.0, 0.5, 7.0]));
         let e = expm(&d).unwrap();
         for (i, &l) in [-2.0f64, 0.5, 7.0].iter().enumerate() {
-            assert!(
-                (e[(i, i)] - l.exp()).abs() < 1e-14 * l.exp(),
-                "{}",
-                e[(i, i)]
-            );
+            assert!((e[(i, i)] - l.exp()).abs() < 1e-14 * l.exp(), "{}", e[(i, i)]);
         }
         // Nilpotent: exp([[0, 1], [0, 0]]) = [[1, 1], [0, 1]].
         let n = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
-        assert_eq!(
-            expm(&n).unwrap(),
-            DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 0.0, 1.0])
-        );
+        assert_eq!(expm(&n).unwrap(), DMatrix::from_row_slice(2, 2, &[1.0, 1.0, 0.0, 1.0]));
     }
 
     #[test]
@@ -264,11 +233,7 @@ mod tests {
             let a = DMatrix::from_row_slice(2, 2, &[0.0, w, -w, 0.0]);
             let e = expm(&a).unwrap();
             let expect = DMatrix::from_row_slice(2, 2, &[w.cos(), w.sin(), -w.sin(), w.cos()]);
-            assert!(
-                rel(&e, &expect) < 1e-13 * w.max(1.0),
-                "w={w}: {:e}",
-                rel(&e, &expect)
-            );
+            assert!(rel(&e, &expect) < 1e-13 * w.max(1.0), "w={w}: {:e}", rel(&e, &expect));
         }
     }
 
@@ -278,22 +243,15 @@ mod tests {
         for &(n, scale) in &[(6usize, 1e-3), (10, 0.1), (10, 1.0), (20, 5.0), (40, 30.0)] {
             let v = rand_orth(&mut g, n) + DMatrix::identity(n, n) * 0.5; // non-orthogonal, well conditioned
             let vinv = v.clone().try_inverse().unwrap();
-            let lam: Vec<f64> = (0..n)
-                .map(|k| scale * (k as f64 / n as f64 * 2.0 - 1.5))
-                .collect();
+            let lam: Vec<f64> = (0..n).map(|k| scale * (k as f64 / n as f64 * 2.0 - 1.5)).collect();
             let d = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(lam.clone()));
             let a = &v * &d * &vinv;
-            let ed = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(
-                lam.iter().map(|l| l.exp()).collect(),
-            ));
+            let ed = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(lam.iter().map(|l| l.exp()).collect()));
             let expect = &v * ed * &vinv;
             let e = expm(&a).unwrap();
             let cond = v.norm() * vinv.norm();
             let err = rel(&e, &expect);
-            assert!(
-                err < 1e-13 * cond * scale.max(1.0),
-                "n={n} scale={scale}: {err:e}"
-            );
+            assert!(err < 1e-13 * cond * scale.max(1.0), "n={n} scale={scale}: {err:e}");
         }
     }
 
@@ -325,12 +283,7 @@ mod tests {
         assert!(rel(&bd, &DMatrix::from_row_slice(2, 1, &[dt * dt / 2.0, dt])) < 1e-15);
         // Scalar: a_d = e^{a dt}, b_d = (e^{a dt} − 1)/a · b.
         let (av, bv, dt) = (-3.0f64, 2.0, 0.37);
-        let (ad, bd) = zoh(
-            &DMatrix::from_element(1, 1, av),
-            &DMatrix::from_element(1, 1, bv),
-            dt,
-        )
-        .unwrap();
+        let (ad, bd) = zoh(&DMatrix::from_element(1, 1, av), &DMatrix::from_element(1, 1, bv), dt).unwrap();
         assert!((ad[(0, 0)] - (av * dt).exp()).abs() < 1e-15);
         assert!((bd[(0, 0)] - ((av * dt).exp() - 1.0) / av * bv).abs() < 1e-15);
     }
@@ -360,11 +313,7 @@ mod tests {
         let expect = (1.2f64 * 1.2 + 0.25).sqrt();
         assert!((rho - expect).abs() < 1e-12, "{rho} vs {expect}");
         let mut ev = eigenvalues("A", &a).unwrap();
-        ev.sort_by(|x, y| {
-            x.re.partial_cmp(&y.re)
-                .unwrap()
-                .then(x.im.partial_cmp(&y.im).unwrap())
-        });
+        ev.sort_by(|x, y| x.re.partial_cmp(&y.re).unwrap().then(x.im.partial_cmp(&y.im).unwrap()));
         let want = [
             (-1.2, -0.5),
             (-1.2, 0.5),
@@ -386,14 +335,8 @@ mod tests {
     fn discretize_input_errors() {
         let a = DMatrix::<f64>::identity(2, 2);
         let b = DMatrix::<f64>::zeros(2, 1);
-        assert!(matches!(
-            zoh(&a, &b, 0.0),
-            Err(ControlError::InvalidArgument(_))
-        ));
-        assert!(matches!(
-            zoh(&a, &b, f64::NAN),
-            Err(ControlError::InvalidArgument(_))
-        ));
+        assert!(matches!(zoh(&a, &b, 0.0), Err(ControlError::InvalidArgument(_))));
+        assert!(matches!(zoh(&a, &b, f64::NAN), Err(ControlError::InvalidArgument(_))));
         assert!(matches!(
             zoh(&a, &DMatrix::zeros(3, 1), 0.1),
             Err(ControlError::DimensionMismatch { .. })

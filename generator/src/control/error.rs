@@ -107,13 +107,8 @@ mod tests {
             expected: (4, 2),
             got: (3, 2),
         };
-        assert_eq!(
-            e.to_string(),
-            "dimension mismatch for B: expected (4, 2), got (3, 2)"
-        );
-        let e = ControlError::SampledUnstable {
-            spectral_radius: 1.25,
-        };
+        assert_eq!(e.to_string(), "dimension mismatch for B: expected (4, 2), got (3, 2)");
+        let e = ControlError::SampledUnstable { spectral_radius: 1.25 };
         assert!(e.to_string().contains("1.25"));
         let e = ControlError::NotPositiveDefinite { what: "R" };
         assert_eq!(e.to_string(), "R is not positive definite");

@@ -61,24 +61,41 @@ impl<T: Real> EngineController<T> {
                 schedule: T::from_f64(e.schedule),
                 q0: e.q0.iter().map(c).collect(),
                 tau0: e.tau0.iter().map(c).collect(),
-                k: (0..e.k.nrows()).flat_map(|i| (0..e.k.ncols()).map(move |j| (i, j))).map(|(i, j)| T::from_f64(e.k[(i, j)])).collect(),
+                k: (0..e.k.nrows())
+                    .flat_map(|i| (0..e.k.ncols()).map(move |j| (i, j)))
+                    .map(|(i, j)| T::from_f64(e.k[(i, j)]))
+                    .collect(),
             })
             .collect();
-        EngineController { entries, layout: layout(model), effort_limit: s.effort_limit.iter().map(c).collect() }
+        EngineController {
+            entries,
+            layout: layout(model),
+            effort_limit: s.effort_limit.iter().map(c).collect(),
+        }
     }
 
     /// The runtime's view of the table.
     pub fn table(&self) -> Vec<GainEntry<'_, T>> {
         self.entries
             .iter()
-            .map(|e| GainEntry { set: e.set, schedule: e.schedule, q0: &e.q0, tau0: &e.tau0, k: &e.k })
+            .map(|e| GainEntry {
+                set: e.set,
+                schedule: e.schedule,
+                q0: &e.q0,
+                tau0: &e.tau0,
+                k: &e.k,
+            })
             .collect()
     }
 
     /// One tick (see `tauforge_runtime::control::step`).
     pub fn step(&self, set: u16, schedule: T, q: &[T], v: &[T], tau: &mut [T]) -> Result<Status, TickError> {
         let table = self.table();
-        let ctrl = Controller { table: &table, layout: &self.layout, effort_limit: &self.effort_limit };
+        let ctrl = Controller {
+            table: &table,
+            layout: &self.layout,
+            effort_limit: &self.effort_limit,
+        };
         let mut scratch = vec![T::zero(); v.len()];
         ctrl.step(set, schedule, q, v, &mut scratch, tau)
     }
@@ -98,10 +115,23 @@ mod tests {
         let m = load(path, &LoadOptions::default()).unwrap();
         let contacts: Vec<ContactSpec> = ["l_sole", "r_sole"]
             .iter()
-            .map(|n| ContactSpec { name: n.to_string(), frame: None, kind: ContactKind::Flat, corners: vec![] })
+            .map(|n| ContactSpec {
+                name: n.to_string(),
+                frame: None,
+                kind: ContactKind::Flat,
+                corners: vec![],
+            })
             .collect();
-        let sets = vec![ContactSetSpec { name: "double".into(), contacts: vec!["l_sole".into(), "r_sole".into()] }];
-        let poses = vec![PoseSpec { name: "stand".into(), set: "double".into(), schedule: 0.0, joints: Default::default() }];
+        let sets = vec![ContactSetSpec {
+            name: "double".into(),
+            contacts: vec!["l_sole".into(), "r_sole".into()],
+        }];
+        let poses = vec![PoseSpec {
+            name: "stand".into(),
+            set: "double".into(),
+            schedule: 0.0,
+            joints: Default::default(),
+        }];
         let rc = resolve(&m, &ControllerSpec::default(), &contacts, &sets, &poses).unwrap();
         let s = design_schedule(&m, &rc).unwrap();
         let ctrl = EngineController::<f64>::new(&m, &s);
@@ -123,7 +153,10 @@ mod tests {
         }
         let expect = DVector::from_column_slice(&e.tau0) - &e.k * x;
         // Inside every effort limit: computed, nothing clamped.
-        assert_eq!(ctrl.step(0, 0.0, &q, &v, &mut tau).unwrap(), tauforge_runtime::control::Status::Ok);
+        assert_eq!(
+            ctrl.step(0, 0.0, &q, &v, &mut tau).unwrap(),
+            tauforge_runtime::control::Status::Ok
+        );
         let err = (DVector::from_column_slice(&tau) - &expect).amax();
         assert!(err < 1e-9 * expect.amax(), "{err}");
         // Unknown set → error, zeros.

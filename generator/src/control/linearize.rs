@@ -72,7 +72,9 @@ pub enum LinearizeError {
     },
     /// The numerical rank of `Φ₀` is ambiguous: the threshold count and
     /// `NV − rank(J_c)` disagree.
-    #[error("rank of Φ₀ is ambiguous: {by_threshold} singular values above the threshold, but NV − rank(J_c) = {expected}")]
+    #[error(
+        "rank of Φ₀ is ambiguous: {by_threshold} singular values above the threshold, but NV − rank(J_c) = {expected}"
+    )]
     AmbiguousRank {
         /// Count above the threshold.
         by_threshold: usize,
@@ -244,18 +246,11 @@ const LSQ_RTOL: f64 = 1e-12;
 /// SVD: with `UᵀM = [Σ₁V₁ᵀ; 0]`, `pinv(M) b = Σ_k Mᵀu_k (u_kᵀb)/σ_k²`
 /// where only `u_k` left of the rank enter; `U`'s remaining columns span
 /// `null(Mᵀ)`.
-fn lsq(
-    m: &DMatrix<f64>,
-    b: &DVector<f64>,
-) -> Result<(DVector<f64>, usize, DMatrix<f64>), LinearizeError> {
+fn lsq(m: &DMatrix<f64>, b: &DVector<f64>) -> Result<(DVector<f64>, usize, DMatrix<f64>), LinearizeError> {
     let (sv, u) = left_singular(m)?;
     let smax = sv.first().copied().unwrap_or(0.0);
     let tol = LSQ_RTOL * smax * (m.nrows().max(m.ncols()) as f64);
-    let rank = sv
-        .iter()
-        .take(m.nrows().min(m.ncols()))
-        .filter(|&&s| s > tol)
-        .count();
+    let rank = sv.iter().take(m.nrows().min(m.ncols())).filter(|&&s| s > tol).count();
     let mut x = DVector::zeros(m.ncols());
     let mt = m.transpose();
     for (k, s) in sv.iter().take(rank).enumerate() {
@@ -392,8 +387,7 @@ pub fn linearize(
         )));
     }
     let nv = model.nv;
-    let (gamma, lambda) =
-        central_differences(model, data, q0, v0, contacts, epsilon, nv, |cd| cd.forward(tau0))?;
+    let (gamma, lambda) = central_differences(model, data, q0, v0, contacts, epsilon, nv, |cd| cd.forward(tau0))?;
     let cd0 = constrained_dynamics(model, data, q0, v0, contacts)?;
     let phi0 = (&cd0.phi_mat + cd0.phi_mat.transpose()) * 0.5;
     let n2 = 2 * nv;
@@ -402,8 +396,7 @@ pub fn linearize(
     a.view_mut((nv, 0), (nv, nv)).copy_from(&gamma);
     a.view_mut((nv, nv), (nv, nv)).copy_from(&lambda);
     let mut b = DMatrix::zeros(n2, nu);
-    b.view_mut((nv, 0), (nv, nu))
-        .copy_from(&phi0.columns(6, nu));
+    b.view_mut((nv, 0), (nv, nu)).copy_from(&phi0.columns(6, nu));
     if !(a.iter().chain(b.iter()).all(|x| x.is_finite())) {
         return Err(LinearizeError::Constrained(ConstrainedError::NonFinite));
     }
@@ -567,10 +560,7 @@ pub(crate) mod tests {
     use crate::model::urdf::{load, LoadOptions};
 
     pub(crate) fn humanoid() -> (Model, usize, usize) {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../examples/robots/humanoid38.urdf"
-        );
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/robots/humanoid38.urdf");
         let model = load(path, &LoadOptions::default()).expect("humanoid38 loads");
         let l = model.frame_id("l_sole").expect("l_sole");
         let r = model.frame_id("r_sole").expect("r_sole");
@@ -592,12 +582,7 @@ pub(crate) mod tests {
         println!("base {:?}, right sole {:?}", &q[..7], pose.others[0]);
         assert!((q[0]).abs() < 1e-9 && (q[1]).abs() < 1e-9, "{:?}", &q[..3]);
         assert!((q[2] - 0.890284).abs() < 1e-6, "{}", q[2]);
-        assert!(
-            q[3].abs() < 1e-12
-                && q[4].abs() < 1e-12
-                && q[5].abs() < 1e-12
-                && (q[6] - 1.0).abs() < 1e-12
-        );
+        assert!(q[3].abs() < 1e-12 && q[4].abs() < 1e-12 && q[5].abs() < 1e-12 && (q[6] - 1.0).abs() < 1e-12);
         let e = pose.others[0];
         assert!(e.height.abs() < 1e-9 && e.tilt < 1e-9, "{e:?}");
         // Any joint angles: the anchor sole is exactly at the identity.
@@ -644,9 +629,7 @@ pub(crate) mod tests {
         // A bent pose (both soles held where they are): equilibrium, and
         // minimum norm — any other internal force gives a larger ‖τ‖.
         let (_, l, r) = humanoid();
-        let joints: Vec<f64> = (0..model.nq - 7)
-            .map(|i| 0.3 * ((i as f64) * 1.7).sin())
-            .collect();
+        let joints: Vec<f64> = (0..model.nq - 7).map(|i| 0.3 * ((i as f64) * 1.7).sin()).collect();
         let q0 = nominal_pose_on_ground(&model, &joints, l, &[r]).unwrap().q;
         let ff = static_feedforward(&model, &mut data, &q0, &contacts).unwrap();
         println!(
@@ -689,16 +672,7 @@ pub(crate) mod tests {
         let ff = static_feedforward(&model, &mut data, &q0, &contacts).unwrap();
         let tau0: Vec<f64> = ff.tau.iter().copied().collect();
         let nv = model.nv;
-        let lin = linearize(
-            &model,
-            &mut data,
-            &q0,
-            &vec![0.0; nv],
-            &tau0,
-            &contacts,
-            1e-4,
-        )
-        .unwrap();
+        let lin = linearize(&model, &mut data, &q0, &vec![0.0; nv], &tau0, &contacts, 1e-4).unwrap();
         let lam = lin.lambda.amax();
         let gam = lin.gamma.amax();
         println!("|Λ|max = {lam:.3e}, |Γ|max = {gam:.3e}");
@@ -722,37 +696,10 @@ pub(crate) mod tests {
             .jc;
         assert!((&jc * p).amax() < 1e-10 * jc.amax());
         // Bad input.
-        assert!(linearize(
-            &model,
-            &mut data,
-            &q0,
-            &vec![0.0; nv],
-            &tau0,
-            &contacts,
-            -1.0
-        )
-        .is_err());
-        assert!(linearize(
-            &model,
-            &mut data,
-            &q0,
-            &vec![0.0; nv],
-            &tau0[1..],
-            &contacts,
-            1e-4
-        )
-        .is_err());
+        assert!(linearize(&model, &mut data, &q0, &vec![0.0; nv], &tau0, &contacts, -1.0).is_err());
+        assert!(linearize(&model, &mut data, &q0, &vec![0.0; nv], &tau0[1..], &contacts, 1e-4).is_err());
         let mut qbad = q0.clone();
         qbad[6] = f64::NAN;
-        assert!(linearize(
-            &model,
-            &mut data,
-            &qbad,
-            &vec![0.0; nv],
-            &tau0,
-            &contacts,
-            1e-4
-        )
-        .is_err());
+        assert!(linearize(&model, &mut data, &qbad, &vec![0.0; nv], &tau0, &contacts, 1e-4).is_err());
     }
 }

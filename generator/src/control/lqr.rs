@@ -177,26 +177,28 @@ pub fn lqr_sampled(
     let (k, x, residual_rel, continuous, cond_a) = match method {
         SampledDesign::ContinuousChecked => {
             let d = lqr_continuous(a, b, q, r)?;
-            (
-                d.k.clone(),
-                d.x.clone(),
-                d.residual_rel,
-                Some(d.clone()),
-                d.cond_a,
-            )
+            (d.k.clone(), d.x.clone(), d.residual_rel, Some(d.clone()), d.cond_a)
         }
         SampledDesign::Dare => {
             let sol = solve_dare(&a_d, &b_d, &(q * dt), &(r * dt))?;
-            (
-                sol.k,
-                sol.x,
-                sol.residual_rel,
-                None,
-                condition_numbers(a)?.0,
-            )
+            (sol.k, sol.x, sol.residual_rel, None, condition_numbers(a)?.0)
         }
     };
-    sampled_checked(a, b, a_d, b_d, dt, method, SampledGain { k, x, residual_rel, continuous, cond_a })
+    sampled_checked(
+        a,
+        b,
+        a_d,
+        b_d,
+        dt,
+        method,
+        SampledGain {
+            k,
+            x,
+            residual_rel,
+            continuous,
+            cond_a,
+        },
+    )
 }
 
 /// [`lqr_sampled`] for the cost `∫ xᵀQx + 2xᵀNu + uᵀRu dt` with a cross
@@ -260,16 +262,24 @@ pub fn lqr_sampled_cross(
         SampledDesign::Dare => {
             let adp = &a_d - &b_d * &f;
             let sol = solve_dare(&adp, &b_d, &(&qp * dt), &(r * dt))?;
-            (
-                &sol.k + &f,
-                sol.x,
-                sol.residual_rel,
-                None,
-                condition_numbers(a)?.0,
-            )
+            (&sol.k + &f, sol.x, sol.residual_rel, None, condition_numbers(a)?.0)
         }
     };
-    sampled_checked(a, b, a_d, b_d, dt, method, SampledGain { k, x, residual_rel, continuous, cond_a })
+    sampled_checked(
+        a,
+        b,
+        a_d,
+        b_d,
+        dt,
+        method,
+        SampledGain {
+            k,
+            x,
+            residual_rel,
+            continuous,
+            cond_a,
+        },
+    )
 }
 
 /// A sampled design's gain before its check: what [`lqr_sampled`] and
@@ -294,12 +304,16 @@ fn sampled_checked(
     method: SampledDesign,
     g: SampledGain,
 ) -> Result<SampledLqr, ControlError> {
-    let SampledGain { k, x, residual_rel, continuous, cond_a } = g;
+    let SampledGain {
+        k,
+        x,
+        residual_rel,
+        continuous,
+        cond_a,
+    } = g;
     let rho = spectral_radius(&(&a_d - &b_d * &k))?;
     if !(rho < 1.0) {
-        return Err(ControlError::SampledUnstable {
-            spectral_radius: rho,
-        });
+        return Err(ControlError::SampledUnstable { spectral_radius: rho });
     }
     let fastest = match &continuous {
         Some(d) => d.fastest_pole,
@@ -330,17 +344,9 @@ pub fn condition_numbers(a: &DMatrix<f64>) -> Result<(f64, f64), ControlError> {
     let sv = singular_values(a)?;
     let smax = sv[0];
     let smin = sv[n - 1];
-    let cond = if smin > 0.0 {
-        smax / smin
-    } else {
-        f64::INFINITY
-    };
+    let cond = if smin > 0.0 { smax / smin } else { f64::INFINITY };
     let floor = n as f64 * f64::EPSILON * smax;
-    let smin_nz = sv
-        .iter()
-        .copied()
-        .filter(|&s| s > floor)
-        .fold(f64::INFINITY, f64::min);
+    let smin_nz = sv.iter().copied().filter(|&s| s > floor).fold(f64::INFINITY, f64::min);
     let cond_nz = if smin_nz.is_finite() && smax > 0.0 {
         smax / smin_nz
     } else {
@@ -369,8 +375,7 @@ mod tests {
         let r = &r0 + d.transpose() * &d;
         let nx = c.transpose() * &d;
         let dt = 1e-3;
-        let s =
-            lqr_sampled_cross(&a, &b, &q, &r, &nx, dt, SampledDesign::ContinuousChecked).unwrap();
+        let s = lqr_sampled_cross(&a, &b, &q, &r, &nx, dt, SampledDesign::ContinuousChecked).unwrap();
         // The CARE with a cross term: AᵀX + XA − (XB + N)R⁻¹(BᵀX + Nᵀ) + Q = 0,
         // K = R⁻¹(BᵀX + Nᵀ).
         let x = &s.x;
@@ -391,16 +396,7 @@ mod tests {
         let s0 = lqr_sampled(&a, &b, &q, &r, dt, SampledDesign::ContinuousChecked).unwrap();
         assert!((&s.k - &s0.k).norm() > 1e-3 * s.k.norm());
         // N = 0 is exactly lqr_sampled.
-        let z = lqr_sampled_cross(
-            &a,
-            &b,
-            &q,
-            &r,
-            &(&nx * 0.0),
-            dt,
-            SampledDesign::ContinuousChecked,
-        )
-        .unwrap();
+        let z = lqr_sampled_cross(&a, &b, &q, &r, &(&nx * 0.0), dt, SampledDesign::ContinuousChecked).unwrap();
         assert_eq!(z.k, s0.k);
         // The discrete design with N_d = N dt satisfies the DARE with a cross term:
         // X = A_dᵀXA_d − (A_dᵀXB_d + N_d)(R_d + B_dᵀXB_d)⁻¹(B_dᵀXA_d + N_dᵀ) + Q_d.
@@ -417,16 +413,7 @@ mod tests {
         assert!(resd.norm() < 1e-9 * xd.norm(), "{}", resd.norm());
         assert!((&sd.k - &h * g1.transpose()).norm() < 1e-8 * sd.k.norm());
         assert!((&sd.k - &s.k).norm() < 1e-2 * s.k.norm());
-        assert!(lqr_sampled_cross(
-            &a,
-            &b,
-            &q,
-            &r,
-            &DMatrix::zeros(n, m + 1),
-            dt,
-            SampledDesign::Dare
-        )
-        .is_err());
+        assert!(lqr_sampled_cross(&a, &b, &q, &r, &DMatrix::zeros(n, m + 1), dt, SampledDesign::Dare).is_err());
     }
 
     #[test]
@@ -468,16 +455,8 @@ mod tests {
             let d = lqr_continuous(&a, &b, &q, &r).unwrap();
             assert!(d.residual_rel < 1e-9, "n={n}: {:e}", d.residual_rel);
             assert!(d.closed_loop_max_real < 0.0);
-            assert!(
-                (d.cond_a / 1e10 - 1.0).abs() < 1e-3,
-                "n={n}: cond {:e}",
-                d.cond_a
-            );
-            assert!(
-                d.fastest_pole >= 1e4 * 0.999,
-                "n={n}: fastest {:e}",
-                d.fastest_pole
-            );
+            assert!((d.cond_a / 1e10 - 1.0).abs() < 1e-3, "n={n}: cond {:e}", d.cond_a);
+            assert!(d.fastest_pole >= 1e4 * 0.999, "n={n}: fastest {:e}", d.fastest_pole);
         }
     }
 
@@ -527,18 +506,13 @@ mod tests {
         assert!(
             matches!(
                 full,
-                Err(ControlError::NoStabilizingSolution(_))
-                    | Err(ControlError::NotConverged { .. })
+                Err(ControlError::NoStabilizingSolution(_)) | Err(ControlError::NotConverged { .. })
             ),
             "{full:?}"
         );
         let d = lqr_continuous_reduced(&a, &b, &q, &r, RankTolerance::Default).unwrap();
         assert_eq!(d.realization.rank, 2 * (ndof - nc));
-        assert!(
-            d.reduced.residual_rel < 1e-9,
-            "{:e}",
-            d.reduced.residual_rel
-        );
+        assert!(d.reduced.residual_rel < 1e-9, "{:e}", d.reduced.residual_rel);
         assert!(d.reduced.closed_loop_max_real < 0.0);
         assert_eq!(d.k.shape(), (ndof - 6, n));
         // No feedback on the constraint directions.

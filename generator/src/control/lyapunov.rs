@@ -18,10 +18,7 @@ use nalgebra::{DMatrix, FullPivLU};
 /// `Q` need not be symmetric; if it is, so is `X` up to rounding. Fails with
 /// [`ControlError::Singular`] when `A` and `−A` share an eigenvalue
 /// (`λᵢ + λⱼ ≈ 0`), where the solution is not unique.
-pub fn solve_continuous_lyapunov(
-    a: &DMatrix<f64>,
-    q: &DMatrix<f64>,
-) -> Result<DMatrix<f64>, ControlError> {
+pub fn solve_continuous_lyapunov(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>, ControlError> {
     check_finite("A", a)?;
     check_finite("Q", q)?;
     let n = check_square("A", a)?;
@@ -79,9 +76,7 @@ fn solve_schur_sylvester(t: &DMatrix<f64>, c: &DMatrix<f64>) -> Result<DMatrix<f
             }
             let lu = FullPivLU::new(kron);
             // λᵢ + λⱼ ≈ 0 relative to ‖T‖: the equation is singular.
-            let min_piv = (0..dim)
-                .map(|k| lu.u()[(k, k)].abs())
-                .fold(f64::INFINITY, f64::min);
+            let min_piv = (0..dim).map(|k| lu.u()[(k, k)].abs()).fold(f64::INFINITY, f64::min);
             if !(min_piv > 1e2 * f64::EPSILON * scale) {
                 return Err(ControlError::Singular {
                     what: "Lyapunov operator (λᵢ + λⱼ ≈ 0)",
@@ -123,10 +118,7 @@ fn schur_blocks(t: &DMatrix<f64>) -> Vec<(usize, usize)> {
 /// with determinant scaling (Roberts 1971; Byers 1987):
 /// `A ← (A/c + cA⁻¹)/2`, `Q ← (Q/c + c A⁻ᵀQA⁻¹)/2`, so that `A → −I` and
 /// `X = Q_∞/2`.
-pub(crate) fn lyapunov_sign(
-    a: &DMatrix<f64>,
-    q: &DMatrix<f64>,
-) -> Result<DMatrix<f64>, ControlError> {
+pub(crate) fn lyapunov_sign(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>, ControlError> {
     let n = a.nrows();
     let mut ak = a.clone();
     let mut qk = q.clone();
@@ -137,11 +129,7 @@ pub(crate) fn lyapunov_sign(
         let inv = lu.try_inverse().ok_or(ControlError::Singular {
             what: "Lyapunov sign iterate",
         })?;
-        let c = if scaling {
-            (logdet / n as f64).exp()
-        } else {
-            1.0
-        };
+        let c = if scaling { (logdet / n as f64).exp() } else { 1.0 };
         if !c.is_finite() || c == 0.0 {
             return Err(ControlError::Singular {
                 what: "Lyapunov sign iterate",
@@ -176,10 +164,7 @@ pub(crate) fn lyapunov_sign(
 /// Fails with [`ControlError::NotConverged`] if `ρ(A) ≥ 1` (the series
 /// diverges) or the tail does not fall below rounding in 80 squarings
 /// (which covers `ρ(A)` up to `1 − 1e-20`).
-pub fn solve_discrete_lyapunov(
-    a: &DMatrix<f64>,
-    q: &DMatrix<f64>,
-) -> Result<DMatrix<f64>, ControlError> {
+pub fn solve_discrete_lyapunov(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>, ControlError> {
     check_finite("A", a)?;
     check_finite("Q", q)?;
     let n = check_square("A", a)?;
@@ -241,10 +226,7 @@ mod tests {
         let x22 = (1.0 + 2.0 * x12) / (4.0 * z * w);
         let x11 = 2.0 * z * w * x12 + w * w * x22;
         let expect = DMatrix::from_row_slice(2, 2, &[x11, x12, x12, x22]);
-        assert!(
-            (&x - &expect).norm() < 1e-14 * expect.norm(),
-            "{x} vs {expect}"
-        );
+        assert!((&x - &expect).norm() < 1e-14 * expect.norm(), "{x} vs {expect}");
     }
 
     #[test]
@@ -254,9 +236,7 @@ mod tests {
             // Stable with complex pairs, and a non-stable nonsingular case.
             let npairs = n / 5;
             let real: Vec<f64> = (0..n - 2 * npairs).map(|k| -0.1 - k as f64).collect();
-            let pairs: Vec<(f64, f64)> = (0..npairs)
-                .map(|k| (-0.5 - k as f64 * 0.1, 1.0 + k as f64))
-                .collect();
+            let pairs: Vec<(f64, f64)> = (0..npairs).map(|k| (-0.5 - k as f64 * 0.1, 1.0 + k as f64)).collect();
             let a = with_spectrum(&mut g, &real, &pairs);
             let q = rand_spd(&mut g, n);
             let x = solve_continuous_lyapunov(&a, &q).unwrap();
@@ -265,13 +245,7 @@ mod tests {
             assert!((&x - x.transpose()).norm() < 1e-10 * x.norm());
 
             let mixed: Vec<f64> = (0..n)
-                .map(|k| {
-                    if k % 2 == 0 {
-                        1.0 + k as f64
-                    } else {
-                        -0.5 - k as f64
-                    }
-                })
+                .map(|k| if k % 2 == 0 { 1.0 + k as f64 } else { -0.5 - k as f64 })
                 .collect();
             let a = with_spectrum(&mut g, &mixed, &[]);
             let x = solve_continuous_lyapunov(&a, &q).unwrap();
@@ -283,11 +257,7 @@ mod tests {
     #[test]
     fn lyapunov_sign_agrees_with_bartels_stewart() {
         let mut g = rng(12);
-        let a = with_spectrum(
-            &mut g,
-            &[-1.0, -2.0, -10.0, -0.01],
-            &[(-0.3, 4.0), (-1.0, 0.5)],
-        );
+        let a = with_spectrum(&mut g, &[-1.0, -2.0, -10.0, -0.01], &[(-0.3, 4.0), (-1.0, 0.5)]);
         let q = rand_spd(&mut g, 8);
         let x1 = solve_continuous_lyapunov(&a, &q).unwrap();
         let x2 = lyapunov_sign(&a, &q).unwrap();
@@ -337,9 +307,7 @@ mod tests {
         assert!((x[(0, 0)] - 1.0 / (1.0 - 0.81)).abs() < 1e-12);
         let mut g = rng(13);
         for &n in &[10usize, 40, 110] {
-            let real: Vec<f64> = (0..n - 4)
-                .map(|k| 0.99 * (k as f64 / n as f64 * 2.0 - 1.0))
-                .collect();
+            let real: Vec<f64> = (0..n - 4).map(|k| 0.99 * (k as f64 / n as f64 * 2.0 - 1.0)).collect();
             let a = with_spectrum(&mut g, &real, &[(0.5, 0.5), (-0.1, 0.9)]);
             let q = rand_spd(&mut g, n);
             let x = solve_discrete_lyapunov(&a, &q).unwrap();

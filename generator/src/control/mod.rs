@@ -45,11 +45,10 @@ pub mod dare;
 pub mod design;
 pub mod discretize;
 pub mod error;
-pub mod linearize;
-pub mod law;
 pub mod heatmap;
+pub mod law;
+pub mod linearize;
 pub mod lqr;
-pub mod wrench;
 pub mod lyapunov;
 pub mod nominal;
 pub mod realization;
@@ -57,6 +56,7 @@ pub mod report;
 pub mod schedule;
 pub mod spec;
 pub mod svd;
+pub mod wrench;
 
 #[cfg(test)]
 pub(crate) mod testutil;
@@ -66,13 +66,12 @@ pub use dare::{solve_dare, DareSolution};
 pub use discretize::{eigenvalues, expm, spectral_radius, zoh};
 pub use error::ControlError;
 pub use lqr::{
-    condition_numbers, lqr_continuous, lqr_continuous_reduced, lqr_sampled, lqr_sampled_cross,
-    LqrDesign, ReducedLqrDesign, SampledDesign, SampledLqr,
+    condition_numbers, lqr_continuous, lqr_continuous_reduced, lqr_sampled, lqr_sampled_cross, LqrDesign,
+    ReducedLqrDesign, SampledDesign, SampledLqr,
 };
 pub use lyapunov::{solve_continuous_lyapunov, solve_discrete_lyapunov};
 pub use realization::{
-    controllable_subspace, observable_subspace, ObservableRealization, RankTolerance, Realization,
-    StaircaseStep,
+    controllable_subspace, observable_subspace, ObservableRealization, RankTolerance, Realization, StaircaseStep,
 };
 
 use nalgebra::{Cholesky, DMatrix, Dyn};
@@ -93,11 +92,7 @@ pub(crate) fn check_finite(what: &'static str, m: &DMatrix<f64>) -> Result<(), C
 pub(crate) fn check_square(what: &'static str, m: &DMatrix<f64>) -> Result<usize, ControlError> {
     let (r, c) = m.shape();
     if r != c {
-        return Err(ControlError::NotSquare {
-            what,
-            rows: r,
-            cols: c,
-        });
+        return Err(ControlError::NotSquare { what, rows: r, cols: c });
     }
     if r == 0 {
         return Err(ControlError::Empty { what });
@@ -106,11 +101,7 @@ pub(crate) fn check_square(what: &'static str, m: &DMatrix<f64>) -> Result<usize
 }
 
 /// Fails unless `m` has shape `expected`.
-pub(crate) fn check_shape(
-    what: &'static str,
-    m: &DMatrix<f64>,
-    expected: (usize, usize),
-) -> Result<(), ControlError> {
+pub(crate) fn check_shape(what: &'static str, m: &DMatrix<f64>, expected: (usize, usize)) -> Result<(), ControlError> {
     if m.shape() != expected {
         return Err(ControlError::DimensionMismatch {
             what,
@@ -123,10 +114,7 @@ pub(crate) fn check_shape(
 
 /// Checks that `m` is symmetric up to [`SYMMETRY_TOL`] (relative, Frobenius)
 /// and returns the exactly symmetric `(m + mᵀ)/2`.
-pub(crate) fn symmetrized(
-    what: &'static str,
-    m: &DMatrix<f64>,
-) -> Result<DMatrix<f64>, ControlError> {
+pub(crate) fn symmetrized(what: &'static str, m: &DMatrix<f64>) -> Result<DMatrix<f64>, ControlError> {
     let asym = (m - m.transpose()).norm();
     let scale = m.norm();
     if asym > SYMMETRY_TOL * scale {
@@ -145,10 +133,7 @@ pub(crate) fn sym(m: &DMatrix<f64>) -> DMatrix<f64> {
 
 /// Cholesky factor of a symmetric positive definite matrix, or
 /// [`ControlError::NotPositiveDefinite`].
-pub(crate) fn cholesky(
-    what: &'static str,
-    m: &DMatrix<f64>,
-) -> Result<Cholesky<f64, Dyn>, ControlError> {
+pub(crate) fn cholesky(what: &'static str, m: &DMatrix<f64>) -> Result<Cholesky<f64, Dyn>, ControlError> {
     Cholesky::new(m.clone()).ok_or(ControlError::NotPositiveDefinite { what })
 }
 
@@ -187,10 +172,7 @@ pub(crate) fn check_riccati_inputs(
 
 /// `G = B R⁻¹ Bᵀ`, computed as `(L⁻¹Bᵀ)ᵀ(L⁻¹Bᵀ)` with `R = LLᵀ` so that it
 /// is exactly symmetric and positive semidefinite.
-pub(crate) fn gain_gramian(
-    b: &DMatrix<f64>,
-    chol_r: &Cholesky<f64, Dyn>,
-) -> Result<DMatrix<f64>, ControlError> {
+pub(crate) fn gain_gramian(b: &DMatrix<f64>, chol_r: &Cholesky<f64, Dyn>) -> Result<DMatrix<f64>, ControlError> {
     let lt_bt = chol_r
         .l()
         .solve_lower_triangular(&b.transpose())
@@ -207,10 +189,7 @@ pub(crate) fn gain_gramian(
 /// few fixed Householder reflectors `H`, which changes the Hessenberg form
 /// and so the shift sequence, and `U` is mapped back (`M = (HU)T(HU)ᵀ`).
 /// Returns `(U, T)`.
-pub(crate) fn real_schur(
-    what: &'static str,
-    m: &DMatrix<f64>,
-) -> Result<(DMatrix<f64>, DMatrix<f64>), ControlError> {
+pub(crate) fn real_schur(what: &'static str, m: &DMatrix<f64>) -> Result<(DMatrix<f64>, DMatrix<f64>), ControlError> {
     let n = m.nrows();
     let max_iter = 200 * n.max(10);
     if let Some(s) = nalgebra::Schur::try_new(m.clone(), f64::EPSILON, max_iter) {

@@ -168,9 +168,7 @@ pub struct FlatPose {
 impl FlatPose {
     /// `max |δθ|` over the corrections.
     pub fn max_correction(&self) -> f64 {
-        self.corrections
-            .iter()
-            .fold(0.0, |m, c| f64::max(m, c.delta.abs()))
+        self.corrections.iter().fold(0.0, |m, c| f64::max(m, c.delta.abs()))
     }
 }
 
@@ -325,14 +323,7 @@ pub fn nominal_pose_flat(
         let mut row = 0;
         for (k, c) in contacts.iter().enumerate().skip(1) {
             let f = c.frame();
-            frame_jacobian(
-                model,
-                &mut data,
-                &q,
-                f,
-                ReferenceFrame::LocalWorldAligned,
-                &mut jbuf,
-            );
+            frame_jacobian(model, &mut data, &q, f, ReferenceFrame::LocalWorldAligned, &mut jbuf);
             let e = [flat[k].tilt_xy[0], flat[k].tilt_xy[1], {
                 let m = frame_placement(model, &data, f);
                 m.rot[2][2]
@@ -358,9 +349,8 @@ pub fn nominal_pose_flat(
             None => {
                 // Singular JJᵀ without damping: minimum-norm pseudo-inverse.
                 let svd = jjt.svd(true, true);
-                svd.solve(&rhs, 1e-14).map_err(|_| {
-                    NominalError::InvalidOption("IK normal equations are singular".into())
-                })?
+                svd.solve(&rhs, 1e-14)
+                    .map_err(|_| NominalError::InvalidOption("IK normal equations are singular".into()))?
             }
         };
         let mut delta = jac.transpose() * y;
@@ -397,8 +387,7 @@ pub fn nominal_pose_flat(
                 v_index: body.idx_v,
                 name: body.joint_name.clone(),
                 delta: x - joints[body.idx_q - 7],
-                within_limits: body.limits.lower.is_none_or(|lo| x >= lo)
-                    && body.limits.upper.is_none_or(|hi| x <= hi),
+                within_limits: body.limits.lower.is_none_or(|lo| x >= lo) && body.limits.upper.is_none_or(|hi| x <= hi),
             }
         })
         .collect();
@@ -412,12 +401,7 @@ pub fn nominal_pose_flat(
     })
 }
 
-fn not_converged(
-    contacts: &[Contact],
-    r: &[Vec<f64>],
-    flat: &[ContactFlatness],
-    iterations: usize,
-) -> NominalError {
+fn not_converged(contacts: &[Contact], r: &[Vec<f64>], flat: &[ContactFlatness], iterations: usize) -> NominalError {
     let mut k_worst = 1;
     let mut w = -1.0;
     for (k, rk) in r.iter().enumerate().skip(1) {
@@ -536,15 +520,8 @@ pub(crate) mod tests {
     fn print_pose(what: &str, p: &FlatPose) {
         println!("{what}: {} iterations", p.iterations);
         for c in &p.corrections {
-            let lim = if c.within_limits {
-                ""
-            } else {
-                " (outside limits)"
-            };
-            println!(
-                "  q[{}] {:<22} Δ = {:+.6e} rad{lim}",
-                c.q_index, c.name, c.delta
-            );
+            let lim = if c.within_limits { "" } else { " (outside limits)" };
+            println!("  q[{}] {:<22} Δ = {:+.6e} rad{lim}", c.q_index, c.name, c.delta);
         }
         for f in &p.flatness {
             println!(
@@ -614,9 +591,7 @@ pub(crate) mod tests {
         assert!(p.flatness[1].height.abs() < 1e-10);
         // Bad input.
         assert!(nominal_pose_flat(&model, &joints, &[], &NominalOptions::default()).is_err());
-        assert!(
-            nominal_pose_flat(&model, &joints[1..], &contacts, &NominalOptions::default()).is_err()
-        );
+        assert!(nominal_pose_flat(&model, &joints[1..], &contacts, &NominalOptions::default()).is_err());
         let bad = NominalOptions {
             converge_tol: f64::NAN,
             ..Default::default()

@@ -133,11 +133,7 @@ pub fn controllable_subspace(
         RankTolerance::Default => 10.0 * n.max(m) as f64 * f64::EPSILON * scale,
         RankTolerance::Relative(rel) if rel >= 0.0 && rel.is_finite() => rel * scale,
         RankTolerance::Absolute(t) if t >= 0.0 && t.is_finite() => t,
-        other => {
-            return Err(ControlError::InvalidArgument(format!(
-                "rank tolerance {other:?}"
-            )))
-        }
+        other => return Err(ControlError::InvalidArgument(format!("rank tolerance {other:?}"))),
     };
 
     let mut at = a.clone();
@@ -159,16 +155,8 @@ pub fn controllable_subspace(
             break;
         }
         let (sv, u) = left_singular(&block)?;
-        let rank = sv
-            .iter()
-            .take(w.min(nrem))
-            .filter(|&&s| s > tolerance)
-            .count();
-        let sigma_kept_min = if rank > 0 {
-            sv[rank - 1]
-        } else {
-            f64::INFINITY
-        };
+        let rank = sv.iter().take(w.min(nrem)).filter(|&&s| s > tolerance).count();
+        let sigma_kept_min = if rank > 0 { sv[rank - 1] } else { f64::INFINITY };
         let sigma_dropped_max = if rank < sv.len() { sv[rank] } else { 0.0 };
         steps.push(StaircaseStep {
             rank,
@@ -260,15 +248,12 @@ mod tests {
     ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
         let nu = unc.len();
         let nc = n - nu;
-        let real: Vec<f64> = (0..nc)
-            .map(|k| (k as f64 - nc as f64 / 2.0) / 4.0)
-            .collect();
+        let real: Vec<f64> = (0..nc).map(|k| (k as f64 - nc as f64 / 2.0) / 4.0).collect();
         let a11 = with_spectrum(g, &real, &[]);
         let a22 = with_spectrum(g, unc, &[]);
         let mut blk = DMatrix::<f64>::zeros(n, n);
         blk.view_mut((0, 0), (nc, nc)).copy_from(&a11);
-        blk.view_mut((0, nc), (nc, nu))
-            .copy_from(&rand_mat(g, nc, nu));
+        blk.view_mut((0, nc), (nc, nu)).copy_from(&rand_mat(g, nc, nu));
         blk.view_mut((nc, nc), (nu, nu)).copy_from(&a22);
         let mut bb = DMatrix::<f64>::zeros(n, m);
         bb.view_mut((0, 0), (nc, m)).copy_from(&rand_mat(g, nc, m));
@@ -331,12 +316,8 @@ mod tests {
         let b = rand_mat(&mut g, 12, 3);
         let real = controllable_subspace(&a, &b, RankTolerance::Default).unwrap();
         assert_eq!(real.rank, 12);
-        assert_eq!(
-            real.steps.iter().map(|s| s.rank).collect::<Vec<_>>(),
-            vec![3, 3, 3, 3]
-        );
-        let real =
-            controllable_subspace(&a, &DMatrix::zeros(12, 2), RankTolerance::Default).unwrap();
+        assert_eq!(real.steps.iter().map(|s| s.rank).collect::<Vec<_>>(), vec![3, 3, 3, 3]);
+        let real = controllable_subspace(&a, &DMatrix::zeros(12, 2), RankTolerance::Default).unwrap();
         assert_eq!(real.rank, 0);
         assert_eq!(real.complement.ncols(), 12);
     }
@@ -350,10 +331,7 @@ mod tests {
         assert_eq!(real.rank, 2 * (ndof - nc), "steps {:?}", real.steps);
         // Clear rank decisions: a gap of many orders of magnitude.
         for s in &real.steps {
-            assert!(
-                s.sigma_dropped_max < 1e-12 * s.sigma_kept_min.min(1e300),
-                "{s:?}"
-            );
+            assert!(s.sigma_dropped_max < 1e-12 * s.sigma_kept_min.min(1e300), "{s:?}");
         }
         // The removed modes are the constraint zero modes.
         let ev = eigenvalues("Au", &real.a_uncontrollable).unwrap();
@@ -377,11 +355,7 @@ mod tests {
         let last = obs.steps.last().unwrap();
         assert_eq!(last.rank, 0);
         assert!(
-            last.sigma_dropped_max < 1e-9 * a.norm()
-                && obs
-                    .steps
-                    .iter()
-                    .all(|s| s.rank == 0 || s.sigma_kept_min > 0.1)
+            last.sigma_dropped_max < 1e-9 * a.norm() && obs.steps.iter().all(|s| s.rank == 0 || s.sigma_kept_min > 0.1)
         );
         // C annihilates the unobservable subspace, which is A-invariant.
         assert!((&c * &obs.unobservable).norm() < 1e-12 * c.norm());
@@ -405,12 +379,7 @@ mod tests {
         let mut b = DMatrix::<f64>::zeros(3, 1);
         b[(0, 0)] = 1.0;
         b[(2, 0)] = 1e-9;
-        assert_eq!(
-            controllable_subspace(&a, &b, RankTolerance::Default)
-                .unwrap()
-                .rank,
-            3
-        );
+        assert_eq!(controllable_subspace(&a, &b, RankTolerance::Default).unwrap().rank, 3);
         assert_eq!(
             controllable_subspace(&a, &b, RankTolerance::Relative(1e-6))
                 .unwrap()

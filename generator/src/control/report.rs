@@ -19,7 +19,11 @@ use nalgebra::DMatrix;
 use serde_json::{json, Value};
 
 fn mat(m: &DMatrix<f64>) -> Value {
-    Value::Array((0..m.nrows()).map(|i| Value::Array((0..m.ncols()).map(|j| json!(m[(i, j)])).collect())).collect())
+    Value::Array(
+        (0..m.nrows())
+            .map(|i| Value::Array((0..m.ncols()).map(|j| json!(m[(i, j)])).collect()))
+            .collect(),
+    )
 }
 
 /// The conventions, spelled out in the file.
@@ -105,7 +109,9 @@ fn controller_json_base(model: &Model, rc: &ResolvedController, s: &GainSchedule
     let sets: Vec<Value> = rc
         .sets
         .iter()
-        .map(|(n, c)| json!({"name": n, "contacts": c.iter().map(|&k| rc.contacts[k].name.clone()).collect::<Vec<_>>()}))
+        .map(
+            |(n, c)| json!({"name": n, "contacts": c.iter().map(|&k| rc.contacts[k].name.clone()).collect::<Vec<_>>()}),
+        )
         .collect();
     let entries: Vec<Value> = s
         .entries
@@ -188,10 +194,23 @@ mod tests {
         let m = load(path, &LoadOptions::default()).unwrap();
         let contacts: Vec<ContactSpec> = ["l_sole", "r_sole"]
             .iter()
-            .map(|n| ContactSpec { name: n.to_string(), frame: None, kind: ContactKind::Flat, corners: vec![] })
+            .map(|n| ContactSpec {
+                name: n.to_string(),
+                frame: None,
+                kind: ContactKind::Flat,
+                corners: vec![],
+            })
             .collect();
-        let sets = vec![ContactSetSpec { name: "double".into(), contacts: vec!["l_sole".into(), "r_sole".into()] }];
-        let poses = vec![PoseSpec { name: "stand".into(), set: "double".into(), schedule: 0.0, joints: Default::default() }];
+        let sets = vec![ContactSetSpec {
+            name: "double".into(),
+            contacts: vec!["l_sole".into(), "r_sole".into()],
+        }];
+        let poses = vec![PoseSpec {
+            name: "stand".into(),
+            set: "double".into(),
+            schedule: 0.0,
+            joints: Default::default(),
+        }];
         let rc = resolve(&m, &ControllerSpec::default(), &contacts, &sets, &poses).unwrap();
         let s = design_schedule(&m, &rc).unwrap();
         let text = serde_json::to_string(&controller_json(&m, &rc, &s, "humanoid38.urdf")).unwrap();

@@ -6,8 +6,8 @@
 //! contact set, and the runtime ([`tauforge_runtime::control`]) interpolates
 //! only between entries of the same set.
 
-use super::design::{design_lqr, WholeBodyLqr};
 use super::cop::SoleGeometry;
+use super::design::{design_lqr, WholeBodyLqr};
 use super::linearize::LinearizeError;
 use super::nominal::{nominal_pose_flat, FlatPose, NominalOptions};
 use super::spec::{ResolvedContact, ResolvedController};
@@ -97,8 +97,14 @@ pub fn effort_warnings(model: &Model) -> Vec<String> {
         .filter(|b| b.kind != JointKind::FreeFlyer && b.mimic.is_none())
         .filter_map(|b| match b.limits.effort {
             Some(e) if e > 0.0 && e.is_finite() => None,
-            Some(e) => Some(format!("joint \"{}\": effort limit {e} ≤ 0: unlimited, its torque is not saturated", b.joint_name)),
-            None => Some(format!("joint \"{}\": no effort limit: unlimited, its torque is not saturated", b.joint_name)),
+            Some(e) => Some(format!(
+                "joint \"{}\": effort limit {e} ≤ 0: unlimited, its torque is not saturated",
+                b.joint_name
+            )),
+            None => Some(format!(
+                "joint \"{}\": no effort limit: unlimited, its torque is not saturated",
+                b.joint_name
+            )),
         })
         .collect()
 }
@@ -106,20 +112,34 @@ pub fn effort_warnings(model: &Model) -> Vec<String> {
 fn design_one(model: &Model, rc: &ResolvedController, index: usize) -> Result<ScheduleEntry, ScheduleError> {
     let t = Instant::now();
     let p = &rc.poses[index];
-    let fail = |reason: String| ScheduleError { index, pose: p.name.clone(), reason };
+    let fail = |reason: String| ScheduleError {
+        index,
+        pose: p.name.clone(),
+        reason,
+    };
     let lin = |e: LinearizeError| fail(e.to_string());
     let contacts: Vec<Contact> = rc.sets[p.set].1.iter().map(|&c| rc.contacts[c].contact).collect();
     if contacts.is_empty() {
         return Err(fail("empty contact set".into()));
     }
     // Every contact on the ground; the other legs corrected by IK if needed.
-    let nominal = nominal_pose_flat(model, &p.joints, &contacts, &NominalOptions::default()).map_err(|e| fail(e.to_string()))?;
+    let nominal =
+        nominal_pose_flat(model, &p.joints, &contacts, &NominalOptions::default()).map_err(|e| fail(e.to_string()))?;
     // Sole geometry for the CoP report, if every flat contact of the set has corners.
-    let flat: Vec<&ResolvedContact> =
-        rc.sets[p.set].1.iter().map(|&c| &rc.contacts[c]).filter(|c| matches!(c.contact, Contact::Flat6D { .. })).collect();
+    let flat: Vec<&ResolvedContact> = rc.sets[p.set]
+        .1
+        .iter()
+        .map(|&c| &rc.contacts[c])
+        .filter(|c| matches!(c.contact, Contact::Flat6D { .. }))
+        .collect();
     let mut options = rc.options.clone();
     if flat.iter().all(|c| !c.corners.is_empty()) {
-        options.soles = flat.iter().map(|c| SoleGeometry { corners: c.corners.clone() }).collect();
+        options.soles = flat
+            .iter()
+            .map(|c| SoleGeometry {
+                corners: c.corners.clone(),
+            })
+            .collect();
     }
     let design = design_lqr(model, &nominal.q, &contacts, &options).map_err(lin)?;
     Ok(ScheduleEntry {
@@ -138,8 +158,10 @@ fn design_one(model: &Model, rc: &ResolvedController, index: usize) -> Result<Sc
 /// Designs every pose of `rc` (in parallel) and sorts the table.
 pub fn design_schedule(model: &Model, rc: &ResolvedController) -> Result<GainSchedule, ScheduleError> {
     let t = Instant::now();
-    let results: Vec<Result<ScheduleEntry, ScheduleError>> =
-        (0..rc.poses.len()).into_par_iter().map(|i| design_one(model, rc, i)).collect();
+    let results: Vec<Result<ScheduleEntry, ScheduleError>> = (0..rc.poses.len())
+        .into_par_iter()
+        .map(|i| design_one(model, rc, i))
+        .collect();
     let mut entries = Vec::with_capacity(results.len());
     for r in results {
         entries.push(r?);
@@ -149,7 +171,11 @@ pub fn design_schedule(model: &Model, rc: &ResolvedController) -> Result<GainSch
     let (effort_limit, warnings) = effort_limits(model);
     Ok(GainSchedule {
         sets: rc.sets.iter().map(|(n, _)| n.clone()).collect(),
-        set_contacts: rc.sets.iter().map(|(_, c)| c.iter().map(|&k| rc.contacts[k].contact).collect()).collect(),
+        set_contacts: rc
+            .sets
+            .iter()
+            .map(|(_, c)| c.iter().map(|&k| rc.contacts[k].contact).collect())
+            .collect(),
         entries,
         effort_limit,
         warnings,
@@ -177,7 +203,13 @@ mod tests {
         let m = load(&path, &LoadOptions::default()).unwrap();
         let w = effort_warnings(&m);
         assert_eq!(w.len(), 2, "{w:?}");
-        assert!(w[0].contains("\"j0\"") && w[0].contains("≤ 0") && w[1].contains("\"j1\"") && w[1].contains("no effort limit"), "{w:?}");
+        assert!(
+            w[0].contains("\"j0\"")
+                && w[0].contains("≤ 0")
+                && w[1].contains("\"j1\"")
+                && w[1].contains("no effort limit"),
+            "{w:?}"
+        );
         let (lim, _) = effort_limits(&m);
         assert_eq!(lim, vec![0.0, 0.0, 5.0]);
         let _ = std::fs::remove_file(&path);
@@ -189,14 +221,34 @@ mod tests {
         let m = load(path, &LoadOptions::default()).unwrap();
         let contacts: Vec<ContactSpec> = ["l_sole", "r_sole"]
             .iter()
-            .map(|n| ContactSpec { name: n.to_string(), frame: None, kind: ContactKind::Flat, corners: vec![] })
+            .map(|n| ContactSpec {
+                name: n.to_string(),
+                frame: None,
+                kind: ContactKind::Flat,
+                corners: vec![],
+            })
             .collect();
         let sets = vec![
-            ContactSetSpec { name: "double".into(), contacts: vec!["l_sole".into(), "r_sole".into()] },
-            ContactSetSpec { name: "left".into(), contacts: vec!["l_sole".into()] },
+            ContactSetSpec {
+                name: "double".into(),
+                contacts: vec!["l_sole".into(), "r_sole".into()],
+            },
+            ContactSetSpec {
+                name: "left".into(),
+                contacts: vec!["l_sole".into()],
+            },
         ];
-        let pose = |name: &str, set: &str, s: f64| PoseSpec { name: name.into(), set: set.into(), schedule: s, joints: Default::default() };
-        let poses = vec![pose("b", "double", 1.0), pose("l", "left", 0.0), pose("a", "double", -1.0)];
+        let pose = |name: &str, set: &str, s: f64| PoseSpec {
+            name: name.into(),
+            set: set.into(),
+            schedule: s,
+            joints: Default::default(),
+        };
+        let poses = vec![
+            pose("b", "double", 1.0),
+            pose("l", "left", 0.0),
+            pose("a", "double", -1.0),
+        ];
         let rc = resolve(&m, &ControllerSpec::default(), &contacts, &sets, &poses).unwrap();
         let s = design_schedule(&m, &rc).unwrap();
         let order: Vec<&str> = s.entries.iter().map(|e| e.pose.as_str()).collect();
@@ -211,6 +263,9 @@ mod tests {
         // Same pose, same set: the same design, whatever the thread.
         assert_eq!(s.entries[0].k, s.entries[1].k);
         assert_eq!(s.effort_limit.len(), nu);
-        assert!(s.effort_limit.iter().all(|&l| l > 0.0), "humanoid38 has effort limits everywhere");
+        assert!(
+            s.effort_limit.iter().all(|&l| l > 0.0),
+            "humanoid38 has effort limits everywhere"
+        );
     }
 }

@@ -235,7 +235,10 @@ pub struct SpecError {
 }
 
 fn err(element: impl Into<String>, reason: impl Into<String>) -> SpecError {
-    SpecError { element: element.into(), reason: reason.into() }
+    SpecError {
+        element: element.into(),
+        reason: reason.into(),
+    }
 }
 
 fn positive(element: &str, what: &str, x: Option<f64>, default: f64) -> Result<f64, SpecError> {
@@ -270,7 +273,10 @@ pub fn resolve_with_reduced(
         return Err(err("poses", "a [controller] needs at least one [[poses]] entry"));
     }
     if sets.is_empty() {
-        return Err(err("contact_sets", "a [controller] needs at least one [[contact_sets]] entry"));
+        return Err(err(
+            "contact_sets",
+            "a [controller] needs at least one [[contact_sets]] entry",
+        ));
     }
     let mut rc = Vec::new();
     for (i, c) in contacts.iter().enumerate() {
@@ -290,12 +296,19 @@ pub fn resolve_with_reduced(
             return Err(err(el, "corners are for flat contacts only"));
         }
         if !c.corners.is_empty() && c.corners.len() < 3 {
-            return Err(err(el, format!("a sole needs at least 3 corners, got {}", c.corners.len())));
+            return Err(err(
+                el,
+                format!("a sole needs at least 3 corners, got {}", c.corners.len()),
+            ));
         }
         if c.corners.iter().flatten().any(|x| !x.is_finite()) {
             return Err(err(el, "a corner coordinate is not finite"));
         }
-        rc.push(ResolvedContact { name: c.name.clone(), contact, corners: c.corners.clone() });
+        rc.push(ResolvedContact {
+            name: c.name.clone(),
+            contact,
+            corners: c.corners.clone(),
+        });
     }
     let mut rs: Vec<(String, Vec<usize>)> = Vec::new();
     for (i, s) in sets.iter().enumerate() {
@@ -332,7 +345,13 @@ pub fn resolve_with_reduced(
     let base_nq = if model.nq >= 7 && model.bodies.first().map(|b| b.kind) == Some(JointKind::FreeFlyer) {
         7
     } else {
-        return Err(err("controller", format!("robot \"{}\" has no free-flyer base: the controller design needs one (fixed_base = false)", model.name)));
+        return Err(err(
+            "controller",
+            format!(
+                "robot \"{}\" has no free-flyer base: the controller design needs one (fixed_base = false)",
+                model.name
+            ),
+        ));
     };
     let neutral = model.neutral();
     let mut rp: Vec<ResolvedPose> = Vec::new();
@@ -351,14 +370,23 @@ pub fn resolve_with_reduced(
         if let Some(o) = rp.iter().find(|r| r.set == set && r.schedule == p.schedule) {
             return Err(err(
                 el,
-                format!("schedule = {} repeats that of pose \"{}\" of the same set; entries of a set need distinct values", p.schedule, o.name),
+                format!(
+                    "schedule = {} repeats that of pose \"{}\" of the same set; entries of a set need distinct values",
+                    p.schedule, o.name
+                ),
             ));
         }
         let mut q = neutral.clone();
         for (name, &angle) in &p.joints {
-            let &(iq, kind) = joints
-                .get(name.as_str())
-                .ok_or_else(|| err(&el, format!("joints: \"{name}\" is not a joint of robot \"{}\" with a coordinate of its own", model.name)))?;
+            let &(iq, kind) = joints.get(name.as_str()).ok_or_else(|| {
+                err(
+                    &el,
+                    format!(
+                        "joints: \"{name}\" is not a joint of robot \"{}\" with a coordinate of its own",
+                        model.name
+                    ),
+                )
+            })?;
             if !angle.is_finite() {
                 return Err(err(&el, format!("joints: \"{name}\" = {angle} is not finite")));
             }
@@ -366,7 +394,12 @@ pub fn resolve_with_reduced(
             let _ = kind;
             q[iq] = angle;
         }
-        rp.push(ResolvedPose { name: p.name.clone(), set, schedule: p.schedule, joints: q[base_nq..].to_vec() });
+        rp.push(ResolvedPose {
+            name: p.name.clone(),
+            set,
+            schedule: p.schedule,
+            joints: q[base_nq..].to_vec(),
+        });
     }
     let el = "controller";
     let mut options = DesignOptions::default();
@@ -378,8 +411,15 @@ pub fn resolve_with_reduced(
             let b = model
                 .bodies
                 .iter()
-                .find(|b| b.joint_name == *name && b.kind != JointKind::FreeFlyer && b.mimic.is_none() && b.kind.nv() == 1)
-                .ok_or_else(|| err(el, format!("r_joints: \"{name}\" is not a 1-DoF joint of robot \"{}\"", model.name)))?;
+                .find(|b| {
+                    b.joint_name == *name && b.kind != JointKind::FreeFlyer && b.mimic.is_none() && b.kind.nv() == 1
+                })
+                .ok_or_else(|| {
+                    err(
+                        el,
+                        format!("r_joints: \"{name}\" is not a 1-DoF joint of robot \"{}\"", model.name),
+                    )
+                })?;
             if !(f > 0.0 && f.is_finite()) {
                 return Err(err(el, format!("r_joints: \"{name}\" = {f} must be finite and > 0")));
             }
@@ -389,8 +429,15 @@ pub fn resolve_with_reduced(
     }
     options.cost = match controller.kind {
         ControllerKind::Lqr => {
-            if controller.q_com.is_some() || controller.q_momentum.is_some() || controller.q_reg_pos.is_some() || controller.q_reg_vel.is_some() {
-                return Err(err(el, "q_com, q_momentum, q_reg_pos and q_reg_vel are weights of kind = \"lqr-momentum\""));
+            if controller.q_com.is_some()
+                || controller.q_momentum.is_some()
+                || controller.q_reg_pos.is_some()
+                || controller.q_reg_vel.is_some()
+            {
+                return Err(err(
+                    el,
+                    "q_com, q_momentum, q_reg_pos and q_reg_vel are weights of kind = \"lqr-momentum\"",
+                ));
             }
             let StateCost::Joint { q_pos, q_vel } = StateCost::JOINT_DEFAULT else {
                 return Err(err(el, "internal: joint default"));
@@ -413,7 +460,11 @@ pub fn resolve_with_reduced(
                 reg_base_vel: positive(el, "q_reg_vel", controller.q_reg_vel, d.reg_base_vel)?,
                 reg_joint_vel: positive(el, "q_reg_vel", controller.q_reg_vel, d.reg_joint_vel)?,
             };
-            if w.q_com.iter().chain(w.q_g.iter()).any(|x| !(x.is_finite() && *x >= 0.0)) {
+            if w.q_com
+                .iter()
+                .chain(w.q_g.iter())
+                .any(|x| !(x.is_finite() && *x >= 0.0))
+            {
                 return Err(err(el, "q_com and q_momentum must be finite and ≥ 0"));
             }
             StateCost::Momentum(w)
@@ -442,8 +493,14 @@ pub fn resolve_with_reduced(
         if rr.iter().any(|x| x.name == r.name) {
             return Err(err(el, "duplicate reduced controller name"));
         }
-        if r.name.is_empty() || !r.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') || r.name.starts_with(|c: char| c.is_ascii_digit()) {
-            return Err(err(el, "name must be an identifier: ASCII letters, digits and '_', not starting with a digit"));
+        if r.name.is_empty()
+            || !r.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+            || r.name.starts_with(|c: char| c.is_ascii_digit())
+        {
+            return Err(err(
+                el,
+                "name must be an identifier: ASCII letters, digits and '_', not starting with a digit",
+            ));
         }
         let pose = rp
             .iter()
@@ -474,9 +531,20 @@ pub fn resolve_with_reduced(
             epsilon: options.epsilon,
             ..d
         };
-        rr.push(ResolvedReduced { name: r.name.clone(), pose, options });
+        rr.push(ResolvedReduced {
+            name: r.name.clone(),
+            pose,
+            options,
+        });
     }
-    Ok(ResolvedController { contacts: rc, sets: rs, poses: rp, options, spec: controller.clone(), reduced: rr })
+    Ok(ResolvedController {
+        contacts: rc,
+        sets: rs,
+        poses: rp,
+        options,
+        spec: controller.clone(),
+        reduced: rr,
+    })
 }
 
 #[cfg(test)]
@@ -492,12 +560,20 @@ mod tests {
     fn soles() -> Vec<ContactSpec> {
         ["l_sole", "r_sole"]
             .iter()
-            .map(|n| ContactSpec { name: n.to_string(), frame: None, kind: ContactKind::Flat, corners: vec![] })
+            .map(|n| ContactSpec {
+                name: n.to_string(),
+                frame: None,
+                kind: ContactKind::Flat,
+                corners: vec![],
+            })
             .collect()
     }
 
     fn double() -> Vec<ContactSetSpec> {
-        vec![ContactSetSpec { name: "double".into(), contacts: vec!["l_sole".into(), "r_sole".into()] }]
+        vec![ContactSetSpec {
+            name: "double".into(),
+            contacts: vec!["l_sole".into(), "r_sole".into()],
+        }]
     }
 
     fn pose(name: &str, schedule: f64, joints: &[(&str, f64)]) -> PoseSpec {
@@ -512,20 +588,47 @@ mod tests {
     #[test]
     fn spec_resolves_humanoid38() {
         let m = humanoid();
-        let r = resolve(&m, &ControllerSpec::default(), &soles(), &double(), &[pose("stand", 0.0, &[])]).unwrap();
+        let r = resolve(
+            &m,
+            &ControllerSpec::default(),
+            &soles(),
+            &double(),
+            &[pose("stand", 0.0, &[])],
+        )
+        .unwrap();
         assert_eq!(r.sets, vec![("double".to_string(), vec![0, 1])]);
         assert_eq!(r.poses[0].joints.len(), m.nq - 7);
         assert_eq!(r.options, DesignOptions::default());
-        let mom = ControllerSpec { kind: ControllerKind::LqrMomentum, q_com: Some([1.0, 2.0, 3.0]), ..Default::default() };
+        let mom = ControllerSpec {
+            kind: ControllerKind::LqrMomentum,
+            q_com: Some([1.0, 2.0, 3.0]),
+            ..Default::default()
+        };
         let r = resolve(&m, &mom, &soles(), &double(), &[pose("stand", 0.0, &[])]).unwrap();
         assert!(matches!(r.options.cost, StateCost::Momentum(w) if w.q_com == [1.0, 2.0, 3.0]));
-        let bad = ControllerSpec { q_pos: Some(1.0), ..mom };
-        assert!(resolve(&m, &bad, &soles(), &double(), &[pose("stand", 0.0, &[])]).unwrap_err().reason.contains("lqr-momentum"));
+        let bad = ControllerSpec {
+            q_pos: Some(1.0),
+            ..mom
+        };
+        assert!(resolve(&m, &bad, &soles(), &double(), &[pose("stand", 0.0, &[])])
+            .unwrap_err()
+            .reason
+            .contains("lqr-momentum"));
         let knee = m.bodies.iter().find(|b| b.joint_name.contains("knee")).unwrap();
-        let r = resolve(&m, &ControllerSpec::default(), &soles(), &double(), &[pose("bent", 1.0, &[(&knee.joint_name, 0.4)])]).unwrap();
+        let r = resolve(
+            &m,
+            &ControllerSpec::default(),
+            &soles(),
+            &double(),
+            &[pose("bent", 1.0, &[(&knee.joint_name, 0.4)])],
+        )
+        .unwrap();
         assert_eq!(r.poses[0].joints[knee.idx_q - 7], 0.4);
         // r_joints: the factor at the joint's torque index, 1 elsewhere.
-        let rj = ControllerSpec { r_joints: Some([(knee.joint_name.clone(), 100.0)].into_iter().collect()), ..Default::default() };
+        let rj = ControllerSpec {
+            r_joints: Some([(knee.joint_name.clone(), 100.0)].into_iter().collect()),
+            ..Default::default()
+        };
         let r = resolve(&m, &rj, &soles(), &double(), &[pose("stand", 0.0, &[])]).unwrap();
         assert_eq!(r.options.r_scale.len(), m.nv - 6);
         assert_eq!(r.options.r_scale[knee.idx_v - 6], 100.0);
@@ -536,23 +639,68 @@ mod tests {
     fn spec_errors_name_the_entry() {
         let m = humanoid();
         let c = ControllerSpec::default();
-        let e = resolve(&m, &c, &soles(), &double(), &[pose("p", 0.0, &[("no_such_joint", 0.1)])]).unwrap_err();
-        assert!(e.element == "poses[0] \"p\"" && e.reason.contains("no_such_joint"), "{e}");
+        let e = resolve(
+            &m,
+            &c,
+            &soles(),
+            &double(),
+            &[pose("p", 0.0, &[("no_such_joint", 0.1)])],
+        )
+        .unwrap_err();
+        assert!(
+            e.element == "poses[0] \"p\"" && e.reason.contains("no_such_joint"),
+            "{e}"
+        );
         let e = resolve(&m, &c, &soles(), &double(), &[pose("a", 0.0, &[]), pose("b", 0.0, &[])]).unwrap_err();
         assert!(e.reason.contains("distinct"), "{e}");
         let mut bad = soles();
         bad[1].frame = Some("r_soel".into());
         let e = resolve(&m, &c, &bad, &double(), &[pose("p", 0.0, &[])]).unwrap_err();
-        assert!(e.element.starts_with("contacts[1]") && e.reason.contains("r_soel"), "{e}");
-        let sets = vec![ContactSetSpec { name: "double".into(), contacts: vec!["l_sole".into(), "left".into()] }];
+        assert!(
+            e.element.starts_with("contacts[1]") && e.reason.contains("r_soel"),
+            "{e}"
+        );
+        let sets = vec![ContactSetSpec {
+            name: "double".into(),
+            contacts: vec!["l_sole".into(), "left".into()],
+        }];
         let e = resolve(&m, &c, &soles(), &sets, &[pose("p", 0.0, &[])]).unwrap_err();
         assert!(e.reason.contains("\"left\""), "{e}");
-        let e = resolve(&m, &ControllerSpec { r: Some(-1.0), ..c.clone() }, &soles(), &double(), &[pose("p", 0.0, &[])]).unwrap_err();
+        let e = resolve(
+            &m,
+            &ControllerSpec {
+                r: Some(-1.0),
+                ..c.clone()
+            },
+            &soles(),
+            &double(),
+            &[pose("p", 0.0, &[])],
+        )
+        .unwrap_err();
         assert!(e.reason.contains("r = -1"), "{e}");
-        let bad_rj = |n: &str, f: f64| ControllerSpec { r_joints: Some([(n.to_string(), f)].into_iter().collect()), ..Default::default() };
-        let e = resolve(&m, &bad_rj("no_such_joint", 2.0), &soles(), &double(), &[pose("p", 0.0, &[])]).unwrap_err();
-        assert!(e.element == "controller" && e.reason.contains("r_joints") && e.reason.contains("no_such_joint"), "{e}");
-        let knee = m.bodies.iter().find(|b| b.joint_name.contains("knee")).unwrap().joint_name.clone();
+        let bad_rj = |n: &str, f: f64| ControllerSpec {
+            r_joints: Some([(n.to_string(), f)].into_iter().collect()),
+            ..Default::default()
+        };
+        let e = resolve(
+            &m,
+            &bad_rj("no_such_joint", 2.0),
+            &soles(),
+            &double(),
+            &[pose("p", 0.0, &[])],
+        )
+        .unwrap_err();
+        assert!(
+            e.element == "controller" && e.reason.contains("r_joints") && e.reason.contains("no_such_joint"),
+            "{e}"
+        );
+        let knee = m
+            .bodies
+            .iter()
+            .find(|b| b.joint_name.contains("knee"))
+            .unwrap()
+            .joint_name
+            .clone();
         let e = resolve(&m, &bad_rj(&knee, 0.0), &soles(), &double(), &[pose("p", 0.0, &[])]).unwrap_err();
         assert!(e.reason.contains("> 0"), "{e}");
         let e = resolve(&m, &c, &soles(), &double(), &[]).unwrap_err();
@@ -564,10 +712,24 @@ mod tests {
         // The contact-wrench weights: default 0, ≥ 0, either kind.
         let ok = resolve(&m, &c, &soles(), &double(), &[pose("p", 0.0, &[])]).unwrap();
         assert!(ok.options.wrench.is_zero());
-        let w = ControllerSpec { q_cop: Some(1e4), q_slide: Some(2.0), ..c.clone() };
+        let w = ControllerSpec {
+            q_cop: Some(1e4),
+            q_slide: Some(2.0),
+            ..c.clone()
+        };
         let ok = resolve(&m, &w, &soles(), &double(), &[pose("p", 0.0, &[])]).unwrap();
         assert_eq!((ok.options.wrench.q_cop, ok.options.wrench.q_slide), (1e4, 2.0));
-        let e = resolve(&m, &ControllerSpec { q_slide: Some(-1.0), ..c.clone() }, &soles(), &double(), &[pose("p", 0.0, &[])]).unwrap_err();
+        let e = resolve(
+            &m,
+            &ControllerSpec {
+                q_slide: Some(-1.0),
+                ..c.clone()
+            },
+            &soles(),
+            &double(),
+            &[pose("p", 0.0, &[])],
+        )
+        .unwrap_err();
         assert!(e.reason.contains("q_slide = -1"), "{e}");
     }
 }

@@ -40,11 +40,7 @@ pub fn left_singular(m: &DMatrix<f64>) -> Result<(Vec<f64>, DMatrix<f64>), Contr
     idx.sort_by(|&i, &j| norms[j].total_cmp(&norms[i]));
     let sv = idx.iter().map(|&i| norms[i]).collect();
     let cols: Vec<_> = idx.iter().map(|&i| u.column(i).clone_owned()).collect();
-    let u = if r > 0 {
-        DMatrix::from_columns(&cols)
-    } else {
-        u
-    };
+    let u = if r > 0 { DMatrix::from_columns(&cols) } else { u };
     Ok((sv, u))
 }
 
@@ -65,10 +61,7 @@ pub fn singular_values(m: &DMatrix<f64>) -> Result<Vec<f64>, ControlError> {
 
 /// One-sided Jacobi on the columns of `n`, accumulating the rotations in
 /// `acc` (whose columns are rotated alongside).
-fn jacobi_columns(
-    n: &mut DMatrix<f64>,
-    mut acc: Option<&mut DMatrix<f64>>,
-) -> Result<(), ControlError> {
+fn jacobi_columns(n: &mut DMatrix<f64>, mut acc: Option<&mut DMatrix<f64>>) -> Result<(), ControlError> {
     let cols = n.ncols();
     let len = n.nrows();
     // Pairs count as orthogonal when |cos| ≤ tol. The computed inner
@@ -94,11 +87,7 @@ fn jacobi_columns(
                         gamma += ci[k] * cj[k];
                     }
                 }
-                if gamma == 0.0
-                    || alpha <= floor
-                    || beta <= floor
-                    || !(gamma.abs() > tol * (alpha * beta).sqrt())
-                {
+                if gamma == 0.0 || alpha <= floor || beta <= floor || !(gamma.abs() > tol * (alpha * beta).sqrt()) {
                     continue;
                 }
                 rotated = true;
@@ -149,10 +138,7 @@ mod tests {
         let gram = &utm * utm.transpose();
         let scale = m.norm().max(1e-300);
         for i in 0..r {
-            assert!(
-                (gram[(i, i)].sqrt() - sv[i]).abs() < 1e-13 * scale,
-                "row {i}"
-            );
+            assert!((gram[(i, i)].sqrt() - sv[i]).abs() < 1e-13 * scale, "row {i}");
             for j in 0..r {
                 if i != j {
                     assert!(
@@ -191,12 +177,7 @@ mod tests {
         ];
         let m = DMatrix::from_column_slice(4, 4, &d);
         let (sv, _) = check_factorization(&m);
-        assert!(
-            (sv[0] - m.norm()).abs() < 1e-15,
-            "{} vs {}",
-            sv[0],
-            m.norm()
-        );
+        assert!((sv[0] - m.norm()).abs() < 1e-15, "{} vs {}", sv[0], m.norm());
         assert!(sv[1] < 1e-14);
         // All-ones 3×5 (nalgebra #1172): σ₁ = √15, the rest 0.
         let ones = DMatrix::from_element(3, 5, 1.0);
@@ -215,14 +196,7 @@ mod tests {
     #[test]
     fn svd_random_and_known_spectrum() {
         let mut g = rng(71);
-        for &(r, c) in &[
-            (1usize, 1usize),
-            (5, 3),
-            (3, 5),
-            (20, 20),
-            (40, 7),
-            (110, 110),
-        ] {
+        for &(r, c) in &[(1usize, 1usize), (5, 3), (3, 5), (20, 20), (40, 7), (110, 110)] {
             check_factorization(&rand_mat(&mut g, r, c));
         }
         // Known singular values spanning 1e-10..1e4 (cond 1e14).

@@ -63,20 +63,12 @@ pub fn ill_conditioned_a(rng: &mut ChaCha8Rng, n: usize) -> DMatrix<f64> {
     let npairs = n / 10;
     let nreal = n - 2 * npairs;
     let mags = |k: usize, count: usize| -> f64 {
-        let t = if count > 1 {
-            k as f64 / (count - 1) as f64
-        } else {
-            0.5
-        };
+        let t = if count > 1 { k as f64 / (count - 1) as f64 } else { 0.5 };
         10f64.powf(-6.0 + 10.0 * t)
     };
     let real: Vec<f64> = (0..nreal)
         .map(|k| {
-            let sign = if rng.gen_range(0.0..1.0) < 0.35 {
-                1.0
-            } else {
-                -1.0
-            };
+            let sign = if rng.gen_range(0.0..1.0) < 0.35 { 1.0 } else { -1.0 };
             sign * mags(k, nreal)
         })
         .collect();
@@ -105,27 +97,19 @@ pub fn robot_like(g: &mut ChaCha8Rng, ndof: usize, nc: usize) -> (DMatrix<f64>, 
     let eig = phi.clone().symmetric_eigen();
     // P = U Î Uᵀ keeping the ndof − nc nonzero eigen-directions.
     let mut idx: Vec<usize> = (0..ndof).collect();
-    idx.sort_by(|&i, &j| {
-        eig.eigenvalues[j]
-            .abs()
-            .partial_cmp(&eig.eigenvalues[i].abs())
-            .unwrap()
-    });
+    idx.sort_by(|&i, &j| eig.eigenvalues[j].abs().partial_cmp(&eig.eigenvalues[i].abs()).unwrap());
     let mut p = DMatrix::<f64>::zeros(ndof, ndof);
     for &i in idx.iter().take(ndof - nc) {
         let u = eig.eigenvectors.column(i);
         p += u * u.transpose();
     }
     let gamma = rand_spd(g, ndof) * 5.0 - DMatrix::identity(ndof, ndof) * 10.0;
-    let s_t = DMatrix::<f64>::identity(ndof, ndof)
-        .columns(6, ndof - 6)
-        .clone_owned();
+    let s_t = DMatrix::<f64>::identity(ndof, ndof).columns(6, ndof - 6).clone_owned();
     let mut a = DMatrix::<f64>::zeros(2 * ndof, 2 * ndof);
     a.view_mut((0, ndof), (ndof, ndof))
         .copy_from(&DMatrix::identity(ndof, ndof));
     a.view_mut((ndof, 0), (ndof, ndof)).copy_from(&(&p * gamma));
     let mut b = DMatrix::<f64>::zeros(2 * ndof, ndof - 6);
-    b.view_mut((ndof, 0), (ndof, ndof - 6))
-        .copy_from(&(&phi * s_t));
+    b.view_mut((ndof, 0), (ndof, ndof - 6)).copy_from(&(&phi * s_t));
     (a, b)
 }

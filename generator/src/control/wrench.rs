@@ -131,12 +131,7 @@ pub fn linearize_wrench(
     // D = −Λ⁺ J_c M⁻¹ Sᵀ: the columns of M⁻¹ of the actuated joints.
     let jm = &cd0.jc * cd0.mass_inv.columns(nv - nu, nu);
     let d = -(&cd0.lambda_pinv * jm);
-    if !(c
-        .iter()
-        .chain(d.iter())
-        .chain(f0.iter())
-        .all(|x| x.is_finite()))
-    {
+    if !(c.iter().chain(d.iter()).chain(f0.iter()).all(|x| x.is_finite())) {
         return Err(LinearizeError::Constrained(ConstrainedError::NonFinite));
     }
     Ok(WrenchLinearization { f0, c, d })
@@ -234,8 +229,7 @@ mod tests {
         let acc = cd.forward(&tau);
         let f = cd.force(&tau);
         let mut st = DVector::zeros(nv);
-        st.rows_mut(6, nv - 6)
-            .copy_from(&DVector::from_column_slice(&tau));
+        st.rows_mut(6, nv - 6).copy_from(&DVector::from_column_slice(&tau));
         let res = &cd.mass_matrix * &acc + &cd.nle - st - cd.jc.transpose() * &f;
         println!("eq. (2) residual {:.3e}", res.amax());
         assert!(res.amax() < 1e-8 * cd.nle.amax(), "{}", res.amax());
@@ -257,10 +251,7 @@ mod tests {
         };
         let cost = wrench_cost(&lin, &contacts, &w).unwrap();
         assert_eq!(cost.c.nrows(), 8);
-        assert!(
-            (&cost.n - cost.c.transpose() * DMatrix::from_diagonal(&cost.w) * &cost.d).amax()
-                == 0.0
-        );
+        assert!((&cost.n - cost.c.transpose() * DMatrix::from_diagonal(&cost.w) * &cost.d).amax() == 0.0);
         let zero = wrench_cost(&lin, &contacts, &WrenchWeights::default()).unwrap();
         assert_eq!(zero.c.nrows(), 0);
         assert!(zero.q.amax() == 0.0 && zero.r.amax() == 0.0);

@@ -11,12 +11,12 @@
 use super::names::const_idents;
 use super::rust::{float_lit, EmitError};
 use super::ScalarType;
-use crate::control::schedule::GainSchedule;
 use crate::control::law::layout;
+use crate::control::schedule::GainSchedule;
 use crate::model::Model;
-use tauforge_runtime::control::Coord;
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
+use tauforge_runtime::control::Coord;
 
 pub(crate) fn lit(x: f64, scalar: ScalarType) -> Result<TokenStream, EmitError> {
     if !x.is_finite() {
@@ -42,7 +42,10 @@ pub fn emit_controller(model: &Model, scalar: ScalarType, s: &GainSchedule) -> R
     let ne = s.entries.len();
     let ns = s.sets.len();
     let set_names: Vec<&str> = s.sets.iter().map(String::as_str).collect();
-    let set_idents: Vec<_> = const_idents(&set_names).into_iter().map(|n| format_ident!("{}", n)).collect();
+    let set_idents: Vec<_> = const_idents(&set_names)
+        .into_iter()
+        .map(|n| format_ident!("{}", n))
+        .collect();
     let set_vals = (0..ns).map(|k| proc_macro2::Literal::u16_unsuffixed(k as u16));
     let set_docs = set_names.iter().map(|n| format!(" Contact set `{n}`."));
     let pose_names: Vec<&str> = s.entries.iter().map(|e| e.pose.as_str()).collect();
@@ -61,7 +64,12 @@ pub fn emit_controller(model: &Model, scalar: ScalarType, s: &GainSchedule) -> R
         let q0 = array(e.q0.iter().copied(), scalar)?;
         let tau0 = array(e.tau0.iter().copied(), scalar)?;
         // Row-major NU × 2NV.
-        let k = array((0..e.k.nrows()).flat_map(|i| (0..e.k.ncols()).map(move |j| (i, j))).map(|(i, j)| e.k[(i, j)]), scalar)?;
+        let k = array(
+            (0..e.k.nrows())
+                .flat_map(|i| (0..e.k.ncols()).map(move |j| (i, j)))
+                .map(|(i, j)| e.k[(i, j)]),
+            scalar,
+        )?;
         entries.push(quote!(GainEntry { set: #set, schedule: #sched, q0: &#q0, tau0: &#tau0, k: &#k }));
     }
     let (nu_l, ne_l, ns_l, nl_l) = (usize_lit(nu), usize_lit(ne), usize_lit(ns), usize_lit(nl));

@@ -8,13 +8,13 @@
 //!   in `templates/`.
 
 pub mod controller;
-pub mod reduced;
 pub mod ir;
 pub mod krate;
 pub mod module;
 pub mod names;
 mod pairs;
 pub mod programs;
+pub mod reduced;
 pub mod rust;
 
 pub use ir::{Op, OpCounts, Program, Shape};

@@ -46,7 +46,12 @@ pub(crate) fn find_pairs(p: &Program) -> Vec<Option<usize>> {
         size[i] = op.operands().fold(1u64, |s, a| s.saturating_add(size[a]));
     }
     let kind = |i: usize| std::mem::discriminant(&p.nodes[i]);
-    let pairable = |i: usize| matches!(p.nodes[i], Op::Add(..) | Op::Sub(..) | Op::Mul(..) | Op::Div(..) | Op::Neg(..));
+    let pairable = |i: usize| {
+        matches!(
+            p.nodes[i],
+            Op::Add(..) | Op::Sub(..) | Op::Mul(..) | Op::Div(..) | Op::Neg(..)
+        )
+    };
     let mut partner: Vec<Option<usize>> = vec![None; n];
     // 1. Top down from the outputs: two output elements of the same shape
     //    (in output order) are the roots of two mirrored subgraphs; follow
@@ -90,15 +95,28 @@ pub(crate) fn find_pairs(p: &Program) -> Vec<Option<usize>> {
         if !seen.insert((a, b)) {
             continue;
         }
-        if kind(a) == kind(b) && partner[a].is_none() && partner[b].is_none() && (pairable(a) || matches!(p.nodes[a], Op::Input { .. })) {
+        if kind(a) == kind(b)
+            && partner[a].is_none()
+            && partner[b].is_none()
+            && (pairable(a) || matches!(p.nodes[a], Op::Input { .. }))
+        {
             partner[a] = Some(b);
             partner[b] = Some(a);
         }
         let xs: Vec<usize> = p.nodes[a].operands().collect();
         let mut ys: Vec<usize> = p.nodes[b].operands().collect();
-        let commutes = matches!((p.nodes[a], p.nodes[b]), (Op::Add(..) | Op::Mul(..), Op::Add(..) | Op::Mul(..)));
+        let commutes = matches!(
+            (p.nodes[a], p.nodes[b]),
+            (Op::Add(..) | Op::Mul(..), Op::Add(..) | Op::Mul(..))
+        );
         let same = |x: usize, y: usize| close(x, y);
-        if commutes && xs.len() == 2 && ys.len() == 2 && !(same(xs[0], ys[0]) && same(xs[1], ys[1])) && same(xs[0], ys[1]) && same(xs[1], ys[0]) {
+        if commutes
+            && xs.len() == 2
+            && ys.len() == 2
+            && !(same(xs[0], ys[0]) && same(xs[1], ys[1]))
+            && same(xs[0], ys[1])
+            && same(xs[1], ys[0])
+        {
             ys.swap(0, 1);
         }
         for (&x, &y) in xs.iter().zip(&ys) {
@@ -123,20 +141,25 @@ pub(crate) fn find_pairs(p: &Program) -> Vec<Option<usize>> {
             continue;
         }
         let ops: Vec<usize> = p.nodes[a].operands().collect();
-        let Some(&via) = ops.iter().find(|&&x| partner[x].is_some()) else { continue };
+        let Some(&via) = ops.iter().find(|&&x| partner[x].is_some()) else {
+            continue;
+        };
         let Some(pv) = partner[via] else { continue };
         let fits = |b: usize| {
             b != a
                 && partner[b].is_none()
                 && kind(b) == kind(a)
-                && p.nodes[b].operands().zip(ops.iter()).all(|(y, &x)| match (p.nodes[x], p.nodes[y]) {
-                    (Op::Const(_), Op::Const(_)) => true,
-                    (Op::Const(_), _) | (_, Op::Const(_)) => false,
-                    _ => match partner[x] {
-                        Some(px) => px == y,
-                        None => x == y,
-                    },
-                })
+                && p.nodes[b]
+                    .operands()
+                    .zip(ops.iter())
+                    .all(|(y, &x)| match (p.nodes[x], p.nodes[y]) {
+                        (Op::Const(_), Op::Const(_)) => true,
+                        (Op::Const(_), _) | (_, Op::Const(_)) => false,
+                        _ => match partner[x] {
+                            Some(px) => px == y,
+                            None => x == y,
+                        },
+                    })
         };
         if let Some(&b) = users[pv].iter().find(|&&b| fits(b)) {
             partner[a] = Some(b);
@@ -223,7 +246,9 @@ fn break_cycles(p: &Program, partner: &mut [Option<usize>]) {
                 }
             }
         }
-        let stuck: Vec<usize> = (0..n).filter(|&i| unit(i) == i && !done[i] && partner[i].is_some()).collect();
+        let stuck: Vec<usize> = (0..n)
+            .filter(|&i| unit(i) == i && !done[i] && partner[i].is_some())
+            .collect();
         if stuck.is_empty() {
             return;
         }
@@ -288,7 +313,14 @@ mod tests {
     use super::*;
 
     fn prog(nodes: Vec<Op>, results: Vec<Vec<usize>>) -> Program {
-        Program { name: "f".into(), doc: String::new(), inputs: vec![], outputs: vec![], nodes, results }
+        Program {
+            name: "f".into(),
+            doc: String::new(),
+            inputs: vec![],
+            outputs: vec![],
+            nodes,
+            results,
+        }
     }
 
     /// Two mirrored chains (two outputs of the same shape) pair lane by
@@ -332,7 +364,10 @@ mod tests {
         assert!(seen.iter().all(|&s| s));
         // Different shapes never pair, and neither does a node with one
         // of its own operands.
-        let p2 = prog(vec![Input { arg: 0, index: 0 }, Neg(0), Mul(0, 0), Add(1, 2)], vec![vec![3, 1, 2]]);
+        let p2 = prog(
+            vec![Input { arg: 0, index: 0 }, Neg(0), Mul(0, 0), Add(1, 2)],
+            vec![vec![3, 1, 2]],
+        );
         assert!(find_pairs(&p2).iter().all(|q| q.is_none()));
         let p3 = prog(vec![Input { arg: 0, index: 0 }, Neg(0), Neg(1)], vec![vec![1, 2]]);
         assert!(find_pairs(&p3).iter().all(|q| q.is_none()));

@@ -27,7 +27,10 @@ fn to_program(name: &str, doc: &str, p: &trace::Program, inputs: Vec<Arg>, outpu
         .instrs
         .iter()
         .map(|ins| match ins.op {
-            trace::Op::Input { group, index } => Op::Input { arg: group as usize, index: index as usize },
+            trace::Op::Input { group, index } => Op::Input {
+                arg: group as usize,
+                index: index as usize,
+            },
             trace::Op::Const(c) => Op::Const(c),
             trace::Op::Bin(o, a, b) => {
                 let (a, b) = (a.index(), b.index());
@@ -51,12 +54,28 @@ fn to_program(name: &str, doc: &str, p: &trace::Program, inputs: Vec<Arg>, outpu
             }
         })
         .collect();
-    let results = p.outputs.iter().map(|o| o.values.iter().map(|v| v.index()).collect()).collect();
-    Program { name: name.to_string(), doc: doc.to_string(), inputs, outputs, nodes, results }
+    let results = p
+        .outputs
+        .iter()
+        .map(|o| o.values.iter().map(|v| v.index()).collect())
+        .collect();
+    Program {
+        name: name.to_string(),
+        doc: doc.to_string(),
+        inputs,
+        outputs,
+        nodes,
+        results,
+    }
 }
 
 fn arg(name: &str, len_expr: &str, shape: Shape, doc: &str) -> Arg {
-    Arg { name: name.into(), len_expr: len_expr.into(), shape, doc: doc.into() }
+    Arg {
+        name: name.into(),
+        len_expr: len_expr.into(),
+        shape,
+        doc: doc.into(),
+    }
 }
 
 /// One emitted function: name, summary, inputs, outputs, and the engine
@@ -72,8 +91,18 @@ struct Spec<'a> {
 fn inputs_qva(nq: usize, nv: usize, k: usize, q_doc: &str) -> Vec<Arg> {
     let all = [
         arg("q", "NQ", Shape::Vector(nq), q_doc),
-        arg("v", "NV", Shape::Vector(nv), "velocity (dim NV): [v_local, ω_local, joint rates] for a floating base"),
-        arg("a", "NV", Shape::Vector(nv), "acceleration (dim NV), the time derivative of v"),
+        arg(
+            "v",
+            "NV",
+            Shape::Vector(nv),
+            "velocity (dim NV): [v_local, ω_local, joint rates] for a floating base",
+        ),
+        arg(
+            "a",
+            "NV",
+            Shape::Vector(nv),
+            "acceleration (dim NV), the time derivative of v",
+        ),
     ];
     all.into_iter().take(k).collect()
 }
@@ -168,8 +197,18 @@ pub fn build(model: &Model, scalar: ScalarType, frames: &[usize]) -> Result<Vec<
             summary: format!("World placement of frame `{}`.", names[k]),
             inputs: inputs_qva(nq, nv, 1, q_doc),
             outputs: vec![
-                arg("rot", "3, 3", Shape::Matrix { rows: 3, cols: 3 }, "rotation (dim 3×3, row-major), frame axes in the world"),
-                arg("trans", "3", Shape::Vector(3), "origin of the frame in the world (dim 3), m"),
+                arg(
+                    "rot",
+                    "3, 3",
+                    Shape::Matrix { rows: 3, cols: 3 },
+                    "rotation (dim 3×3, row-major), frame axes in the world",
+                ),
+                arg(
+                    "trans",
+                    "3",
+                    Shape::Vector(3),
+                    "origin of the frame in the world (dim 3), m",
+                ),
             ],
             body: Box::new(move |ctx, m| {
                 let q = ctx.inputs("q", m.nq);

@@ -32,7 +32,14 @@ pub fn emit_reduced(
         let m = format_ident!("{}", d.name);
         let k = e.k;
         let lit_n = |x: usize| proc_macro2::Literal::usize_unsuffixed(x);
-        let (kl, kv, kk, k2k, nuk, nunu) = (lit_n(k), lit_n(k * nv), lit_n(k * k), lit_n(2 * k * k), lit_n(nu * k), lit_n(if e.null.is_empty() { 0 } else { nu * nu }));
+        let (kl, kv, kk, k2k, nuk, nunu) = (
+            lit_n(k),
+            lit_n(k * nv),
+            lit_n(k * k),
+            lit_n(2 * k * k),
+            lit_n(nu * k),
+            lit_n(if e.null.is_empty() { 0 } else { nu * nu }),
+        );
         let q0 = array(e.q0.iter().copied(), scalar)?;
         let tau0 = array(e.tau0.iter().copied(), scalar)?;
         let ubt = array(e.u_bar_t.iter().copied(), scalar)?;

@@ -78,14 +78,27 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
     for op in &p.nodes {
         if let Op::Const(v) = op {
             if !v.is_finite() {
-                return Err(EmitError::NonFiniteConstant { function: p.name.clone(), value: *v });
+                return Err(EmitError::NonFiniteConstant {
+                    function: p.name.clone(),
+                    value: *v,
+                });
             }
         }
     }
     let name = format_ident!("{}", p.name);
     let (sin, cos, sqrt, sincos) = match scalar {
-        ScalarType::F64 => (quote!(libm::sin), quote!(libm::cos), quote!(libm::sqrt), quote!(libm::sincos)),
-        ScalarType::F32 => (quote!(libm::sinf), quote!(libm::cosf), quote!(libm::sqrtf), quote!(libm::sincosf)),
+        ScalarType::F64 => (
+            quote!(libm::sin),
+            quote!(libm::cos),
+            quote!(libm::sqrt),
+            quote!(libm::sincos),
+        ),
+        ScalarType::F32 => (
+            quote!(libm::sinf),
+            quote!(libm::cosf),
+            quote!(libm::sqrtf),
+            quote!(libm::sincosf),
+        ),
     };
     // The two halves of one `sincos(a)` (either may be dead), keyed by `a`:
     // written as one call where the first of them comes.
@@ -225,7 +238,9 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
     for (i, pb) in super::pairs::pair_order(p, &partner, &call_first_order(p)) {
         if let Some(j) = pb {
             let (xi, xj) = (var(i), var(j));
-            let (Some(ei), Some(ej)) = (expr(i), expr(j)) else { continue };
+            let (Some(ei), Some(ej)) = (expr(i), expr(j)) else {
+                continue;
+            };
             stmts.push(quote!((#xi, #xj) = (#ei, #ej);));
             if seed[i] {
                 stmts.push(quote!(#[cfg(target_arch = "x86_64")] core::hint::black_box([#xi, #xj]);));
@@ -324,7 +339,10 @@ fn split_len(expr: &str, rows: usize, cols: usize) -> (TokenStream, TokenStream)
     match (it.next().flatten(), it.next().flatten()) {
         (Some(r), Some(c)) => (r, c),
         _ => {
-            let (r, c) = (proc_macro2::Literal::usize_unsuffixed(rows), proc_macro2::Literal::usize_unsuffixed(cols));
+            let (r, c) = (
+                proc_macro2::Literal::usize_unsuffixed(rows),
+                proc_macro2::Literal::usize_unsuffixed(cols),
+            );
             (quote!(#r), quote!(#c))
         }
     }

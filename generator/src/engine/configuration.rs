@@ -34,7 +34,11 @@ pub fn exp_se3(v: &V3<f64>, w: &V3<f64>) -> (M3<f64>, V3<f64>) {
     let (a, b, c) = if th < 1e-6 {
         (1.0 - th2 / 6.0, 0.5 - th2 / 24.0, 1.0 / 6.0 - th2 / 120.0)
     } else {
-        (libm::sin(th) / th, (1.0 - libm::cos(th)) / th2, (th - libm::sin(th)) / (th2 * th))
+        (
+            libm::sin(th) / th,
+            (1.0 - libm::cos(th)) / th2,
+            (th - libm::sin(th)) / (th2 * th),
+        )
     };
     let r = mat_add(&mat_add(&EYE, &k, a), &k2, b);
     let vm = mat_add(&mat_add(&EYE, &k, b), &k2, c);
@@ -67,7 +71,11 @@ pub fn log_so3(r: &M3<f64>) -> V3<f64> {
             }
         }
         let n = (ax[0] * ax[0] + ax[1] * ax[1] + ax[2] * ax[2]).sqrt();
-        let s = if ax[0] * vee[0] + ax[1] * vee[1] + ax[2] * vee[2] < 0.0 { -1.0 } else { 1.0 };
+        let s = if ax[0] * vee[0] + ax[1] * vee[1] + ax[2] * vee[2] < 0.0 {
+            -1.0
+        } else {
+            1.0
+        };
         return [s * th * ax[0] / n, s * th * ax[1] / n, s * th * ax[2] / n];
     }
     let f = th / (2.0 * libm::sin(th));
@@ -82,7 +90,11 @@ pub fn log_se3(r: &M3<f64>, p: &V3<f64>) -> (V3<f64>, V3<f64>) {
     let th = th2.sqrt();
     let k = skew(&w);
     let k2 = mul_mm(&k, &k);
-    let c = if th < 1e-6 { 1.0 / 12.0 + th2 / 720.0 } else { (1.0 - th * libm::sin(th) / (2.0 * (1.0 - libm::cos(th)))) / th2 };
+    let c = if th < 1e-6 {
+        1.0 / 12.0 + th2 / 720.0
+    } else {
+        (1.0 - th * libm::sin(th) / (2.0 * (1.0 - libm::cos(th)))) / th2
+    };
     let vinv = mat_add(&mat_add(&EYE, &k, -0.5), &k2, c);
     (mul_mv(&vinv, p), w)
 }
@@ -92,16 +104,36 @@ pub fn rot_to_quat(r: &M3<f64>) -> [f64; 4] {
     let tr = r[0][0] + r[1][1] + r[2][2];
     let q = if tr > 0.0 {
         let s = (tr + 1.0).sqrt() * 2.0;
-        [(r[2][1] - r[1][2]) / s, (r[0][2] - r[2][0]) / s, (r[1][0] - r[0][1]) / s, 0.25 * s]
+        [
+            (r[2][1] - r[1][2]) / s,
+            (r[0][2] - r[2][0]) / s,
+            (r[1][0] - r[0][1]) / s,
+            0.25 * s,
+        ]
     } else if r[0][0] > r[1][1] && r[0][0] > r[2][2] {
         let s = (1.0 + r[0][0] - r[1][1] - r[2][2]).sqrt() * 2.0;
-        [0.25 * s, (r[0][1] + r[1][0]) / s, (r[0][2] + r[2][0]) / s, (r[2][1] - r[1][2]) / s]
+        [
+            0.25 * s,
+            (r[0][1] + r[1][0]) / s,
+            (r[0][2] + r[2][0]) / s,
+            (r[2][1] - r[1][2]) / s,
+        ]
     } else if r[1][1] > r[2][2] {
         let s = (1.0 + r[1][1] - r[0][0] - r[2][2]).sqrt() * 2.0;
-        [(r[0][1] + r[1][0]) / s, 0.25 * s, (r[1][2] + r[2][1]) / s, (r[0][2] - r[2][0]) / s]
+        [
+            (r[0][1] + r[1][0]) / s,
+            0.25 * s,
+            (r[1][2] + r[2][1]) / s,
+            (r[0][2] - r[2][0]) / s,
+        ]
     } else {
         let s = (1.0 + r[2][2] - r[0][0] - r[1][1]).sqrt() * 2.0;
-        [(r[0][2] + r[2][0]) / s, (r[1][2] + r[2][1]) / s, 0.25 * s, (r[1][0] - r[0][1]) / s]
+        [
+            (r[0][2] + r[2][0]) / s,
+            (r[1][2] + r[2][1]) / s,
+            0.25 * s,
+            (r[1][0] - r[0][1]) / s,
+        ]
     };
     let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]).sqrt();
     let sgn = if q[3] < 0.0 { -1.0 } else { 1.0 };
@@ -148,7 +180,10 @@ pub fn difference(model: &Model, q0: &[f64], q1: &[f64]) -> Vec<f64> {
                 let r0 = quat_to_rot(q0[iq + 3], q0[iq + 4], q0[iq + 5], q0[iq + 6]);
                 let r1 = quat_to_rot(q1[iq + 3], q1[iq + 4], q1[iq + 5], q1[iq + 6]);
                 let dr = mul_mtm(&r0, &r1);
-                let dp = mul_mtv(&r0, &sub3(&[q1[iq], q1[iq + 1], q1[iq + 2]], &[q0[iq], q0[iq + 1], q0[iq + 2]]));
+                let dp = mul_mtv(
+                    &r0,
+                    &sub3(&[q1[iq], q1[iq + 1], q1[iq + 2]], &[q0[iq], q0[iq + 1], q0[iq + 2]]),
+                );
                 let (v, w) = log_se3(&dr, &dp);
                 out[iv..iv + 3].copy_from_slice(&v);
                 out[iv + 3..iv + 6].copy_from_slice(&w);
@@ -156,7 +191,7 @@ pub fn difference(model: &Model, q0: &[f64], q1: &[f64]) -> Vec<f64> {
             _ => out[b.idx_v] = q1[b.idx_q] - q0[b.idx_q],
         }
     }
-    
+
     out
 }
 

@@ -100,7 +100,17 @@ pub fn constrained_dynamics(
     if phi_mat.iter().chain(phi_vec.iter()).any(|x| !x.is_finite()) {
         return Err(ConstrainedError::NonFinite);
     }
-    Ok(ConstrainedDynamics { phi_mat, phi_vec, mass_matrix: m, mass_inv: minv, jc, drift, nle, rank, lambda_pinv })
+    Ok(ConstrainedDynamics {
+        phi_mat,
+        phi_vec,
+        mass_matrix: m,
+        mass_inv: minv,
+        jc,
+        drift,
+        nle,
+        rank,
+        lambda_pinv,
+    })
 }
 
 impl ConstrainedDynamics {

@@ -126,7 +126,11 @@ impl<T: Scalar> Data<T> {
     #[inline(always)]
     pub(crate) fn joint_q(&self, i: usize, q: &[T]) -> [T; 7] {
         let mut out = [T::zero(); 7];
-        let n = if matches!(self.joints[i], JointT::FreeFlyer) { 7 } else { 1 };
+        let n = if matches!(self.joints[i], JointT::FreeFlyer) {
+            7
+        } else {
+            1
+        };
         let iq = self.idx_q[i];
         out[..n].copy_from_slice(&q[iq..iq + n]);
         if let Some((m, o)) = self.mimic[i] {
@@ -155,7 +159,10 @@ impl<T: Scalar> Data<T> {
         let xj = self.joints[i].transform(qj);
         let pl = &self.placements[i];
         if self.placement_rot_identity[i] {
-            Se3 { rot: xj.rot, trans: super::spatial::add3(&pl.trans, &xj.trans) }
+            Se3 {
+                rot: xj.rot,
+                trans: super::spatial::add3(&pl.trans, &xj.trans),
+            }
         } else {
             pl.compose(&xj)
         }

@@ -58,12 +58,16 @@ pub fn frame_jacobian_after_fk<T: Scalar>(
             let col = match rf {
                 ReferenceFrame::World => sw,
                 ReferenceFrame::Local => o_m_f.act_inv_motion(&sw),
-                ReferenceFrame::LocalWorldAligned => {
-                    Motion { lin: sub3(&sw.lin, &cross(&o_m_f.trans, &sw.ang)), ang: sw.ang }
-                }
+                ReferenceFrame::LocalWorldAligned => Motion {
+                    lin: sub3(&sw.lin, &cross(&o_m_f.trans, &sw.ang)),
+                    ang: sw.ang,
+                },
             };
             let col = match g {
-                Some(g) => Motion { lin: scale3(g, &col.lin), ang: scale3(g, &col.ang) },
+                Some(g) => Motion {
+                    lin: scale3(g, &col.lin),
+                    ang: scale3(g, &col.ang),
+                },
                 None => col,
             };
             let c = data.idx_v[j] + k;

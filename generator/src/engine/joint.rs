@@ -52,9 +52,13 @@ impl<T: Scalar> JointT<T> {
                         return JointT::RevoluteAligned { k, negative: true };
                     }
                 }
-                JointT::Revolute { axis: axis.map(T::from_f64) }
+                JointT::Revolute {
+                    axis: axis.map(T::from_f64),
+                }
             }
-            K::Prismatic { axis } => JointT::Prismatic { axis: axis.map(T::from_f64) },
+            K::Prismatic { axis } => JointT::Prismatic {
+                axis: axis.map(T::from_f64),
+            },
         }
     }
 
@@ -65,7 +69,10 @@ impl<T: Scalar> JointT<T> {
         let z = T::zero();
         let o = T::one();
         match *self {
-            JointT::FreeFlyer => Se3 { rot: quat_to_rot(q[3], q[4], q[5], q[6]), trans: [q[0], q[1], q[2]] },
+            JointT::FreeFlyer => Se3 {
+                rot: quat_to_rot(q[3], q[4], q[5], q[6]),
+                trans: [q[0], q[1], q[2]],
+            },
             JointT::RevoluteAligned { k, negative } => {
                 let (s0, c) = q[0].sin_cos();
                 let s = if negative { -s0 } else { s0 };
@@ -81,15 +88,28 @@ impl<T: Scalar> JointT<T> {
                 let t = o - c;
                 // R = c·1 + s[a]× + (1 − c) a aᵀ (Rodrigues, unit a).
                 let rot: M3<T> = [
-                    [c + t * a[0] * a[0], t * a[0] * a[1] - s * a[2], t * a[0] * a[2] + s * a[1]],
-                    [t * a[1] * a[0] + s * a[2], c + t * a[1] * a[1], t * a[1] * a[2] - s * a[0]],
-                    [t * a[2] * a[0] - s * a[1], t * a[2] * a[1] + s * a[0], c + t * a[2] * a[2]],
+                    [
+                        c + t * a[0] * a[0],
+                        t * a[0] * a[1] - s * a[2],
+                        t * a[0] * a[2] + s * a[1],
+                    ],
+                    [
+                        t * a[1] * a[0] + s * a[2],
+                        c + t * a[1] * a[1],
+                        t * a[1] * a[2] - s * a[0],
+                    ],
+                    [
+                        t * a[2] * a[0] - s * a[1],
+                        t * a[2] * a[1] + s * a[0],
+                        c + t * a[2] * a[2],
+                    ],
                 ];
                 Se3 { rot, trans: [z; 3] }
             }
-            JointT::Prismatic { axis: a } => {
-                Se3 { rot: [[o, z, z], [z, o, z], [z, z, o]], trans: [a[0] * q[0], a[1] * q[0], a[2] * q[0]] }
-            }
+            JointT::Prismatic { axis: a } => Se3 {
+                rot: [[o, z, z], [z, o, z], [z, z, o]],
+                trans: [a[0] * q[0], a[1] * q[0], a[2] * q[0]],
+            },
         }
     }
 
@@ -120,14 +140,23 @@ impl<T: Scalar> JointT<T> {
     pub fn s_mul(&self, qd: &[T]) -> Motion<T> {
         let z = T::zero();
         match *self {
-            JointT::FreeFlyer => Motion { lin: [qd[0], qd[1], qd[2]], ang: [qd[3], qd[4], qd[5]] },
+            JointT::FreeFlyer => Motion {
+                lin: [qd[0], qd[1], qd[2]],
+                ang: [qd[3], qd[4], qd[5]],
+            },
             JointT::RevoluteAligned { k, negative } => {
                 let mut ang = [z; 3];
                 ang[k] = if negative { -qd[0] } else { qd[0] };
                 Motion { lin: [z; 3], ang }
             }
-            JointT::Revolute { axis: a } => Motion { lin: [z; 3], ang: [a[0] * qd[0], a[1] * qd[0], a[2] * qd[0]] },
-            JointT::Prismatic { axis: a } => Motion { lin: [a[0] * qd[0], a[1] * qd[0], a[2] * qd[0]], ang: [z; 3] },
+            JointT::Revolute { axis: a } => Motion {
+                lin: [z; 3],
+                ang: [a[0] * qd[0], a[1] * qd[0], a[2] * qd[0]],
+            },
+            JointT::Prismatic { axis: a } => Motion {
+                lin: [a[0] * qd[0], a[1] * qd[0], a[2] * qd[0]],
+                ang: [z; 3],
+            },
         }
     }
 

@@ -59,7 +59,10 @@ fn rnea_impl<'d, T: Scalar>(
     let nb = data.nbodies();
     // The world's acceleration is −g: gravity enters as a fictitious upward
     // acceleration of the base (Featherstone's trick, as Pinocchio does).
-    let a_world = Motion { lin: [-data.gravity[0], -data.gravity[1], -data.gravity[2]], ang: [T::zero(); 3] };
+    let a_world = Motion {
+        lin: [-data.gravity[0], -data.gravity[1], -data.gravity[2]],
+        ang: [T::zero(); 3],
+    };
     for t in data.tau.iter_mut() {
         *t = T::zero();
     }

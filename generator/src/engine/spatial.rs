@@ -27,7 +27,11 @@ pub fn dot<T: Scalar>(a: &V3<T>, b: &V3<T>) -> T {
 /// `a × b`.
 #[inline(always)]
 pub fn cross<T: Scalar>(a: &V3<T>, b: &V3<T>) -> V3<T> {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 /// `a + b`.
@@ -97,7 +101,11 @@ pub fn mul_mtm<T: Scalar>(a: &M3<T>, b: &M3<T>) -> M3<T> {
 /// `Aᵀ`.
 #[inline(always)]
 pub fn transpose<T: Scalar>(a: &M3<T>) -> M3<T> {
-    [[a[0][0], a[1][0], a[2][0]], [a[0][1], a[1][1], a[2][1]], [a[0][2], a[1][2], a[2][2]]]
+    [
+        [a[0][0], a[1][0], a[2][0]],
+        [a[0][1], a[1][1], a[2][1]],
+        [a[0][2], a[1][2], a[2][2]],
+    ]
 }
 
 /// A spatial motion vector (twist or acceleration), `[linear; angular]`.
@@ -122,12 +130,18 @@ impl<T: Scalar> Motion<T> {
     /// The zero motion.
     #[inline(always)]
     pub fn zero() -> Self {
-        Motion { lin: [T::zero(); 3], ang: [T::zero(); 3] }
+        Motion {
+            lin: [T::zero(); 3],
+            ang: [T::zero(); 3],
+        }
     }
     /// `self + o`.
     #[inline(always)]
     pub fn add(&self, o: &Self) -> Self {
-        Motion { lin: add3(&self.lin, &o.lin), ang: add3(&self.ang, &o.ang) }
+        Motion {
+            lin: add3(&self.lin, &o.lin),
+            ang: add3(&self.ang, &o.ang),
+        }
     }
     /// `self × m`, the motion cross product (Featherstone's `×`).
     #[inline(always)]
@@ -147,7 +161,14 @@ impl<T: Scalar> Motion<T> {
     }
     /// The six components `[lin; ang]`.
     pub fn to_array(&self) -> [T; 6] {
-        [self.lin[0], self.lin[1], self.lin[2], self.ang[0], self.ang[1], self.ang[2]]
+        [
+            self.lin[0],
+            self.lin[1],
+            self.lin[2],
+            self.ang[0],
+            self.ang[1],
+            self.ang[2],
+        ]
     }
 }
 
@@ -155,17 +176,26 @@ impl<T: Scalar> Force<T> {
     /// The zero force.
     #[inline(always)]
     pub fn zero() -> Self {
-        Force { lin: [T::zero(); 3], ang: [T::zero(); 3] }
+        Force {
+            lin: [T::zero(); 3],
+            ang: [T::zero(); 3],
+        }
     }
     /// `self + o`.
     #[inline(always)]
     pub fn add(&self, o: &Self) -> Self {
-        Force { lin: add3(&self.lin, &o.lin), ang: add3(&self.ang, &o.ang) }
+        Force {
+            lin: add3(&self.lin, &o.lin),
+            ang: add3(&self.ang, &o.ang),
+        }
     }
     /// `self − o`.
     #[inline(always)]
     pub fn sub(&self, o: &Self) -> Self {
-        Force { lin: sub3(&self.lin, &o.lin), ang: sub3(&self.ang, &o.ang) }
+        Force {
+            lin: sub3(&self.lin, &o.lin),
+            ang: sub3(&self.ang, &o.ang),
+        }
     }
     /// `mᵀ · self`, the power of a force along a motion.
     #[inline(always)]
@@ -174,7 +204,14 @@ impl<T: Scalar> Force<T> {
     }
     /// The six components `[lin; ang]`.
     pub fn to_array(&self) -> [T; 6] {
-        [self.lin[0], self.lin[1], self.lin[2], self.ang[0], self.ang[1], self.ang[2]]
+        [
+            self.lin[0],
+            self.lin[1],
+            self.lin[2],
+            self.ang[0],
+            self.ang[1],
+            self.ang[2],
+        ]
     }
 }
 
@@ -191,7 +228,10 @@ impl<T: Scalar> Se3<T> {
     /// The identity.
     pub fn identity() -> Self {
         let (o, z) = (T::one(), T::zero());
-        Se3 { rot: [[o, z, z], [z, o, z], [z, z, o]], trans: [z; 3] }
+        Se3 {
+            rot: [[o, z, z], [z, o, z], [z, z, o]],
+            trans: [z; 3],
+        }
     }
     /// Casts an `f64` pose: part of the single documented cast point.
     pub fn from_pose(p: &Pose) -> Self {
@@ -208,12 +248,18 @@ impl<T: Scalar> Se3<T> {
     /// `self * o`: (R1 R2, R1 p2 + p1).
     #[inline(always)]
     pub fn compose(&self, o: &Se3<T>) -> Se3<T> {
-        Se3 { rot: mul_mm(&self.rot, &o.rot), trans: add3(&mul_mv(&self.rot, &o.trans), &self.trans) }
+        Se3 {
+            rot: mul_mm(&self.rot, &o.rot),
+            trans: add3(&mul_mv(&self.rot, &o.trans), &self.trans),
+        }
     }
     /// `self⁻¹ * o`: (R1ᵀ R2, R1ᵀ (p2 − p1)).
     #[inline(always)]
     pub fn inv_compose(&self, o: &Se3<T>) -> Se3<T> {
-        Se3 { rot: mul_mtm(&self.rot, &o.rot), trans: mul_mtv(&self.rot, &sub3(&o.trans, &self.trans)) }
+        Se3 {
+            rot: mul_mtm(&self.rot, &o.rot),
+            trans: mul_mtv(&self.rot, &sub3(&o.trans, &self.trans)),
+        }
     }
     /// A point in the child frame, expressed in the parent frame.
     #[inline(always)]
@@ -290,7 +336,11 @@ impl<T: Scalar> Inertia<T> {
     }
     /// The zero inertia.
     pub fn zero() -> Self {
-        Inertia { m: T::zero(), h: [T::zero(); 3], io: [T::zero(); 6] }
+        Inertia {
+            m: T::zero(),
+            h: [T::zero(); 3],
+            io: [T::zero(); 6],
+        }
     }
     /// `I · v`: f = m·v_lin − h × ω, n = I_o·ω + h × v_lin.
     #[inline(always)]
@@ -306,7 +356,11 @@ impl<T: Scalar> Inertia<T> {
         for (k, x) in io.iter_mut().enumerate() {
             *x = *x + o.io[k];
         }
-        Inertia { m: self.m + o.m, h: add3(&self.h, &o.h), io }
+        Inertia {
+            m: self.m + o.m,
+            h: add3(&self.h, &o.h),
+            io,
+        }
     }
     /// The inertia expressed in the parent frame of `x` (child → parent):
     /// m' = m, h' = R h + m p,
@@ -320,7 +374,11 @@ impl<T: Scalar> Inertia<T> {
         let mp = scale3(self.m, p);
         let h = add3(&a, &mp);
         // R I Rᵀ, via (R I) then · Rᵀ, symmetric entries only.
-        let ri = [sym_mul(&self.io, &r[0]), sym_mul(&self.io, &r[1]), sym_mul(&self.io, &r[2])];
+        let ri = [
+            sym_mul(&self.io, &r[0]),
+            sym_mul(&self.io, &r[1]),
+            sym_mul(&self.io, &r[2]),
+        ];
         // ri[i] = I · R_iᵀ-row, so (R I Rᵀ)_ij = R_i · (I R_j) = dot(r[i], ri[j]).
         let rir = |i: usize, j: usize| dot(&r[i], &ri[j]);
         let ap = dot(&a, p);
@@ -365,7 +423,14 @@ impl<T: Scalar> ComInertia<T> {
             m: cst(b.mass),
             c: c.map(cst),
             h: b.h.map(cst),
-            ic: [cst(i[0][0]), cst(i[0][1]), cst(i[0][2]), cst(i[1][1]), cst(i[1][2]), cst(i[2][2])],
+            ic: [
+                cst(i[0][0]),
+                cst(i[0][1]),
+                cst(i[0][2]),
+                cst(i[1][1]),
+                cst(i[1][2]),
+                cst(i[2][2]),
+            ],
         }
     }
     /// The body force `I·a + v ×* (I·v)` about the frame origin:
@@ -418,14 +483,23 @@ mod tests {
 
     #[test]
     fn spatial_act_and_act_inv_are_inverse() {
-        let x = Se3 { rot: rot(0.3, -0.2, 0.5), trans: [0.1, -0.4, 0.7] };
-        let m = Motion { lin: [1.0, 2.0, 3.0], ang: [-0.5, 0.2, 0.9] };
+        let x = Se3 {
+            rot: rot(0.3, -0.2, 0.5),
+            trans: [0.1, -0.4, 0.7],
+        };
+        let m = Motion {
+            lin: [1.0, 2.0, 3.0],
+            ang: [-0.5, 0.2, 0.9],
+        };
         let back = x.act_inv_motion(&x.act_motion(&m));
         for k in 0..3 {
             assert!((back.lin[k] - m.lin[k]).abs() < 1e-14);
             assert!((back.ang[k] - m.ang[k]).abs() < 1e-14);
         }
-        let f = Force { lin: [1.0, -2.0, 0.3], ang: [0.5, 0.1, -0.9] };
+        let f = Force {
+            lin: [1.0, -2.0, 0.3],
+            ang: [0.5, 0.1, -0.9],
+        };
         let back = x.act_inv_force(&x.act_force(&f));
         for k in 0..3 {
             assert!((back.lin[k] - f.lin[k]).abs() < 1e-14);
@@ -440,9 +514,19 @@ mod tests {
     #[test]
     fn spatial_inertia_act_commutes_with_mul_motion() {
         // (X·I)·(X·v) must equal X·(I·v).
-        let i = Inertia { m: 2.5, h: [0.3, -0.1, 0.2], io: [0.4, 0.01, -0.02, 0.5, 0.03, 0.35] };
-        let x = Se3 { rot: rot(-0.4, 0.8, 0.1), trans: [0.3, 0.2, -0.5] };
-        let v = Motion { lin: [0.2, -1.0, 0.4], ang: [1.5, 0.3, -0.7] };
+        let i = Inertia {
+            m: 2.5,
+            h: [0.3, -0.1, 0.2],
+            io: [0.4, 0.01, -0.02, 0.5, 0.03, 0.35],
+        };
+        let x = Se3 {
+            rot: rot(-0.4, 0.8, 0.1),
+            trans: [0.3, 0.2, -0.5],
+        };
+        let v = Motion {
+            lin: [0.2, -1.0, 0.4],
+            ang: [1.5, 0.3, -0.7],
+        };
         let lhs = i.act(&x).mul_motion(&x.act_motion(&v));
         let rhs = x.act_force(&i.mul_motion(&v));
         for k in 0..3 {
@@ -461,8 +545,14 @@ mod tests {
         );
         let i = Inertia::<f64>::from_body(&b);
         let ci = ComInertia::<f64>::from_body(&b);
-        let v = Motion { lin: [0.2, -1.0, 0.4], ang: [1.5, 0.3, -0.7] };
-        let a = Motion { lin: [-0.6, 0.9, 9.81], ang: [0.8, -1.2, 0.25] };
+        let v = Motion {
+            lin: [0.2, -1.0, 0.4],
+            ang: [1.5, 0.3, -0.7],
+        };
+        let a = Motion {
+            lin: [-0.6, 0.9, 9.81],
+            ang: [0.8, -1.2, 0.25],
+        };
         let expect = i.mul_motion(&a).add(&v.cross_force(&i.mul_motion(&v)));
         let got = ci.body_force(&v, &a);
         for k in 0..3 {

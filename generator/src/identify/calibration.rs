@@ -93,12 +93,8 @@ pub fn samples_from_log(
                 )));
             }
             out.push(
-                CalibrationSample::from_imu(
-                    c.joints.clone(),
-                    c.imu,
-                    &format!("calibration pose {k}"),
-                )
-                .map_err(|e| bad(e.to_string()))?,
+                CalibrationSample::from_imu(c.joints.clone(), c.imu, &format!("calibration pose {k}"))
+                    .map_err(|e| bad(e.to_string()))?,
             );
         }
     } else {
@@ -159,12 +155,10 @@ impl CalibrationProblem {
     /// the base to the soles.
     pub fn for_feet(model: &Model, imu: &str, soles: [&str; 2]) -> Result<Self, IdentifyError> {
         let id = |n: &str| {
-            model
-                .frame_id(n)
-                .ok_or_else(|| IdentifyError::UnknownFrame {
-                    model: model.name.clone(),
-                    frame: n.to_string(),
-                })
+            model.frame_id(n).ok_or_else(|| IdentifyError::UnknownFrame {
+                model: model.name.clone(),
+                frame: n.to_string(),
+            })
         };
         let (imu, l, r) = (id(imu)?, id(soles[0])?, id(soles[1])?);
         let mut unknowns = Vec::new();
@@ -197,11 +191,7 @@ impl CalibrationProblem {
         let mut data = Data::<f64>::new(model);
         let mut out = Vec::with_capacity(6 * samples.len());
         for (k, s) in samples.iter().enumerate() {
-            super::check_len(
-                &format!("calibration sample {k} joints"),
-                &s.joints,
-                model.nq - 7,
-            )?;
+            super::check_len(&format!("calibration sample {k} joints"), &s.joints, model.nq - 7)?;
             let mut q = model.neutral();
             q[7..].copy_from_slice(&s.joints);
             for (i, &iq) in self.unknowns.iter().enumerate() {
@@ -267,11 +257,7 @@ pub fn calibrate(
         }
         let (sv, v) = crate::control::svd::left_singular(&jac.transpose())?;
         let smax = sv.first().copied().unwrap_or(0.0);
-        let kept = sv
-            .iter()
-            .take(n)
-            .filter(|&&s| s > 0.0 && s >= smax / max_cond)
-            .count();
+        let kept = sv.iter().take(n).filter(|&&s| s > 0.0 && s >= smax / max_cond).count();
         let rv = DVector::from_column_slice(&r);
         let g = jac.transpose() * &rv;
         let mut step = DVector::zeros(n);
@@ -280,9 +266,7 @@ pub fn calibrate(
             step -= vk * (vk.dot(&g) / (sv[k] * sv[k]));
         }
         sigma = sv.iter().take(n).copied().collect();
-        ident = (0..n)
-            .map(|i| v.row(i).columns(0, kept).norm_squared())
-            .collect();
+        ident = (0..n).map(|i| v.row(i).columns(0, kept).norm_squared()).collect();
         vmat = v.clone();
         kept_final = kept;
         for i in 0..n {
@@ -310,8 +294,7 @@ mod tests {
     use super::*;
     use crate::identify::regressor::tests::humanoid;
     use crate::identify::synthetic::{
-        calibration_log, calibration_poses, held_feet_trajectory, true_robot, Excitation, Noise,
-        PoseRanges,
+        calibration_log, calibration_poses, held_feet_trajectory, true_robot, Excitation, Noise, PoseRanges,
     };
 
     /// Encoders 2e-5 rad, IMU 1.7e-4 rad (0.01°) per axis.
@@ -324,10 +307,7 @@ mod tests {
         seed: 31,
     };
 
-    fn measured(
-        truth: &crate::identify::synthetic::TrueRobot,
-        poses: &[Vec<f64>],
-    ) -> Vec<CalibrationSample> {
+    fn measured(truth: &crate::identify::synthetic::TrueRobot, poses: &[Vec<f64>]) -> Vec<CalibrationSample> {
         measured_with(truth, poses, &SENSORS)
     }
 
@@ -340,9 +320,7 @@ mod tests {
             .unwrap()
             .into_iter()
             .enumerate()
-            .map(|(k, c)| {
-                CalibrationSample::from_imu(c.joints, c.imu, &format!("pose {k}")).unwrap()
-            })
+            .map(|(k, c)| CalibrationSample::from_imu(c.joints, c.imu, &format!("pose {k}")).unwrap())
             .collect()
     }
 
@@ -389,28 +367,18 @@ mod tests {
         }
         for &(count, worst, kept) in &worst_at {
             if count >= 20 {
-                assert_eq!(
-                    kept, 12,
-                    "{count} designed poses: all 12 offsets identifiable"
-                );
-                assert!(
-                    worst < 0.2,
-                    "{count} poses: worst offset error {worst}° ≥ 0.2°"
-                );
+                assert_eq!(kept, 12, "{count} designed poses: all 12 offsets identifiable");
+                assert!(worst < 0.2, "{count} poses: worst offset error {worst}° ≥ 0.2°");
             }
         }
         // More poses, smaller error (noise-limited), from 20 to 160.
         assert!(worst_at[5].1 < worst_at[2].1, "{worst_at:?}");
         // A ten times noisier IMU (0.1° per axis, a plain attitude filter).
-        let noisy = Noise {
-            imu: 1.7e-3,
-            ..SENSORS
-        };
+        let noisy = Noise { imu: 1.7e-3, ..SENSORS };
         println!("IMU noise 0.1°:\n| poses | cost before | cost after | worst error (°) | RMS error (°) |\n|---|---|---|---|---|");
         let mut worst_noisy = 0.0;
         for count in [10, 20, 40, 80, 160] {
-            let c =
-                calibrate(&cad, &p, &measured_with(&truth, &all[..count], &noisy), 1e3).unwrap();
+            let c = calibrate(&cad, &p, &measured_with(&truth, &all[..count], &noisy), 1e3).unwrap();
             let e = errors_deg(&c, &p, &truth.joint_offsets);
             let worst = e.iter().fold(0.0f64, |m, x| m.max(x.abs()));
             let rms = (e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64).sqrt();
@@ -420,10 +388,7 @@ mod tests {
             );
             worst_noisy = worst;
         }
-        assert!(
-            worst_noisy < 0.2,
-            "160 poses, IMU 0.1°: {worst_noisy}° ≥ 0.2°"
-        );
+        assert!(worst_noisy < 0.2, "160 poses, IMU 0.1°: {worst_noisy}° ≥ 0.2°");
     }
 
     #[test]
@@ -463,7 +428,11 @@ mod tests {
         println!(
             "calibration on {} held-feet poses: σ/σ_max [{}]; kept {} of 12 at 1e3; errors (°) {e:.3?}",
             held.len(),
-            c.sigma.iter().map(|s| format!("{:.1e}", s / c.sigma[0])).collect::<Vec<_>>().join(", "),
+            c.sigma
+                .iter()
+                .map(|s| format!("{:.1e}", s / c.sigma[0]))
+                .collect::<Vec<_>>()
+                .join(", "),
             c.kept
         );
         for k in c.kept..12 {
@@ -479,8 +448,7 @@ mod tests {
         }
         assert!(c.kept < 12, "held feet must leave weak directions");
         // The designed poses of the same number leave none.
-        let designed =
-            calibration_poses(&truth.model, held.len(), 7, &PoseRanges::default()).unwrap();
+        let designed = calibration_poses(&truth.model, held.len(), 7, &PoseRanges::default()).unwrap();
         let d = calibrate(&cad, &p, &measured(&truth, &designed), 1e3).unwrap();
         println!(
             "designed poses ({}): cond {:.2e}, kept {} of 12",
@@ -510,13 +478,8 @@ mod tests {
                 imu: [0.0, 0.0, 0.0, 1.0],
             }],
         };
-        let e = samples_from_log(&cad, &log, "cal.json")
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("cal.json") && e.contains("calibration pose 0"),
-            "{e}"
-        );
+        let e = samples_from_log(&cad, &log, "cal.json").unwrap_err().to_string();
+        assert!(e.contains("cal.json") && e.contains("calibration pose 0"), "{e}");
         // Without calibration entries, the samples with an IMU are used.
         let mut q_full = cad.neutral();
         q_full[7] = 0.25;

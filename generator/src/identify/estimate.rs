@@ -92,10 +92,7 @@ impl Factored {
     /// Number of singular values with `σ ≥ σ_max / max_cond`.
     pub fn kept(&self, max_cond: f64) -> usize {
         let smax = self.sigma.first().copied().unwrap_or(0.0);
-        self.sigma
-            .iter()
-            .filter(|&&s| s > 0.0 && s >= smax / max_cond)
-            .count()
+        self.sigma.iter().filter(|&&s| s > 0.0 && s >= smax / max_cond).count()
     }
 
     /// The right singular vectors kept at `max_cond` (len φ × kept).
@@ -128,11 +125,7 @@ fn check_cond(max_cond: f64) -> Result<(), IdentifyError> {
 /// the truncated pseudo-inverse. With `prior = None`, `φ₀ = 0` (the
 /// lecture's `φ = Ā^# F̄`: dropped directions are zero); with a prior
 /// (e.g. the CAD values) the dropped directions keep the prior.
-pub fn tsvd(
-    f: &Factored,
-    max_cond: f64,
-    prior: Option<&DVector<f64>>,
-) -> Result<TsvdFit, IdentifyError> {
+pub fn tsvd(f: &Factored, max_cond: f64, prior: Option<&DVector<f64>>) -> Result<TsvdFit, IdentifyError> {
     check_cond(max_cond)?;
     let n = f.r.ncols();
     let x0 = match prior {
@@ -158,11 +151,7 @@ pub fn tsvd(
     } else {
         f64::INFINITY
     };
-    Ok(TsvdFit {
-        phi,
-        kept,
-        cond_kept,
-    })
+    Ok(TsvdFit { phi, kept, cond_kept })
 }
 
 /// Box bounds `lo ≤ φ ≤ hi`.
@@ -180,13 +169,7 @@ impl Bounds {
     /// moment `|m·c|_k ≤ m_hi · com_radius`, inertia entries (if in the
     /// layout) within `±max_factor · (trace of the prior's I_o + 1e-3)`,
     /// diagonal ones non-negative.
-    pub fn from_prior(
-        model: &Model,
-        layout: &ParamLayout,
-        min_mass: f64,
-        max_factor: f64,
-        com_radius: f64,
-    ) -> Self {
+    pub fn from_prior(model: &Model, layout: &ParamLayout, min_mass: f64, max_factor: f64, com_radius: f64) -> Self {
         let n = layout.len();
         let mut lo = DVector::zeros(n);
         let mut hi = DVector::zeros(n);
@@ -214,9 +197,7 @@ impl Bounds {
     fn project(&self, x: &DVector<f64>) -> DVector<f64> {
         DVector::from_iterator(
             x.len(),
-            x.iter()
-                .enumerate()
-                .map(|(i, v)| v.clamp(self.lo[i], self.hi[i])),
+            x.iter().enumerate().map(|(i, v)| v.clamp(self.lo[i], self.hi[i])),
         )
     }
 }
@@ -236,11 +217,7 @@ pub struct BoundedFit {
 
 /// Truncated pseudo-inverse solve `min ‖M d − r‖` on the directions of `M`
 /// with `σ ≥ σ_max / κ`.
-pub(crate) fn tsvd_solve(
-    m: &DMatrix<f64>,
-    r: &DVector<f64>,
-    max_cond: f64,
-) -> Result<DVector<f64>, IdentifyError> {
+pub(crate) fn tsvd_solve(m: &DMatrix<f64>, r: &DVector<f64>, max_cond: f64) -> Result<DVector<f64>, IdentifyError> {
     let (sigma, v) = left_singular(&m.transpose())?;
     let smax = sigma.first().copied().unwrap_or(0.0);
     let g = m.transpose() * r;
@@ -319,19 +296,13 @@ pub fn bounded(
         let eps = |i: usize| 1e-12 * (1.0 + bounds.hi[i].abs().max(bounds.lo[i].abs()));
         let free: Vec<usize> = (0..n)
             .filter(|&i| {
-                !((x[i] <= bounds.lo[i] + eps(i) && grad[i] > 0.0)
-                    || (x[i] >= bounds.hi[i] - eps(i) && grad[i] < 0.0))
+                !((x[i] <= bounds.lo[i] + eps(i) && grad[i] > 0.0) || (x[i] >= bounds.hi[i] - eps(i) && grad[i] < 0.0))
             })
             .collect();
         if free.is_empty() {
             break;
         }
-        let rf = DMatrix::from_columns(
-            &free
-                .iter()
-                .map(|&i| f.r.column(i).clone_owned())
-                .collect::<Vec<_>>(),
-        );
+        let rf = DMatrix::from_columns(&free.iter().map(|&i| f.r.column(i).clone_owned()).collect::<Vec<_>>());
         let df = gram_solve(&rf, &res, max_cond);
         let mut d = DVector::zeros(n);
         for (k, &i) in free.iter().enumerate() {
@@ -361,9 +332,7 @@ pub fn bounded(
     if x.iter().any(|v| !v.is_finite()) {
         return Err(IdentifyError::NonFinite("bounded estimate".into()));
     }
-    let active = (0..n)
-        .filter(|&i| x[i] <= bounds.lo[i] || x[i] >= bounds.hi[i])
-        .count();
+    let active = (0..n).filter(|&i| x[i] <= bounds.lo[i] || x[i] >= bounds.hi[i]).count();
     Ok(BoundedFit {
         phi: x,
         iterations,
@@ -420,9 +389,7 @@ impl Symmetry {
         let mut col_of = vec![usize::MAX; n];
         let mut sign = vec![1.0; n];
         let mut ncols = 0;
-        let right: Vec<Option<usize>> = (0..nb)
-            .map(|j| pairs.iter().find(|p| p.1 == j).map(|p| p.0))
-            .collect();
+        let right: Vec<Option<usize>> = (0..nb).map(|j| pairs.iter().find(|p| p.1 == j).map(|p| p.0)).collect();
         for b in 0..nb {
             if right[b].is_some() {
                 continue;
@@ -468,10 +435,7 @@ impl Symmetry {
     pub fn reduce(&self, phi: &DVector<f64>) -> DVector<f64> {
         // T has orthogonal columns with 1 or 2 entries ±1: least squares.
         let tt = self.t.transpose();
-        let counts = DVector::from_iterator(
-            self.t.ncols(),
-            self.t.column_iter().map(|c| c.norm_squared()),
-        );
+        let counts = DVector::from_iterator(self.t.ncols(), self.t.column_iter().map(|c| c.norm_squared()));
         (tt * phi).component_div(&counts)
     }
 
@@ -679,12 +643,7 @@ mod tests {
     use crate::control::testutil::{rand_mat, rng};
     use crate::identify::regressor::tests::humanoid;
 
-    fn problem(
-        seed: u64,
-        rows: usize,
-        n: usize,
-        spread: f64,
-    ) -> (DMatrix<f64>, DVector<f64>, DVector<f64>) {
+    fn problem(seed: u64, rows: usize, n: usize, spread: f64) -> (DMatrix<f64>, DVector<f64>, DVector<f64>) {
         let mut g = rng(seed);
         let mut a = rand_mat(&mut g, rows, n);
         // Graded column scales: condition number ≈ spread.
@@ -752,11 +711,7 @@ mod tests {
         assert!((fit.phi[7] - 1.2).abs() < 1e-12, "{}", fit.phi[7]);
         let grad = 2.0 * f.r.transpose() * (&f.r * &fit.phi - &f.beta);
         for i in 0..7 {
-            assert!(
-                grad[i].abs() < 1e-8 * (1.0 + grad.norm()),
-                "grad[{i}] = {}",
-                grad[i]
-            );
+            assert!(grad[i].abs() < 1e-8 * (1.0 + grad.norm()), "grad[{i}] = {}", grad[i]);
         }
         assert!(grad[7] < 0.0, "pushing against the upper bound");
     }
@@ -777,11 +732,7 @@ mod tests {
         // The CAD humanoid is mirror-symmetric: φ = T·reduce(φ).
         let phi = crate::identify::regressor::parameters(&model, &layout);
         let back = &sym.t * sym.reduce(&phi);
-        assert!(
-            (&back - &phi).norm() < 1e-9 * phi.norm(),
-            "{}",
-            (&back - &phi).norm()
-        );
+        assert!((&back - &phi).norm() < 1e-9 * phi.norm(), "{}", (&back - &phi).norm());
     }
 
     #[test]
@@ -815,15 +766,9 @@ mod tests {
         };
         let md = table.markdown();
         println!("{md}");
-        let ls: Vec<&str> = md
-            .lines()
-            .filter(|l| l.starts_with("| least square"))
-            .collect();
+        let ls: Vec<&str> = md.lines().filter(|l| l.starts_with("| least square")).collect();
         assert_eq!(ls.len(), 2);
         assert!(ls.iter().all(|l| l.contains("n/a")), "{md}");
-        assert!(
-            md.contains("| gradient | cross validation (1) | 5.000e-1 |"),
-            "{md}"
-        );
+        assert!(md.contains("| gradient | cross validation (1) | 5.000e-1 |"), "{md}");
     }
 }

@@ -150,9 +150,9 @@ pub fn differentiate(
                 *r += phi * x;
             }
         }
-        let chol = g.cholesky().ok_or_else(|| {
-            IdentifyError::InvalidOption(format!("time stamps around sample {c} are degenerate"))
-        })?;
+        let chol = g
+            .cholesky()
+            .ok_or_else(|| IdentifyError::InvalidOption(format!("time stamps around sample {c} are degenerate")))?;
         let (mut v, mut a) = (Vec::with_capacity(model.nv), Vec::with_capacity(model.nv));
         for r in rhs {
             let b = chol.solve(&r);
@@ -190,16 +190,10 @@ pub fn to_samples(
     let mut prev = f64::NEG_INFINITY;
     for (k, s) in log.samples.iter().enumerate() {
         let bad = |what: &str, exp: usize, got: usize| {
-            log_err(
-                source,
-                format!("sample {k}: {what} has {got} entries, expected {exp}"),
-            )
+            log_err(source, format!("sample {k}: {what} has {got} entries, expected {exp}"))
         };
         if !(s.t > prev) || !s.t.is_finite() {
-            return Err(log_err(
-                source,
-                format!("sample {k}: time {} does not increase", s.t),
-            ));
+            return Err(log_err(source, format!("sample {k}: time {} does not increase", s.t)));
         }
         prev = s.t;
         if s.q.len() != model.nq {
@@ -256,8 +250,7 @@ pub fn to_samples(
     split.measured_contacts = vec![has_w; split.contacts.len()];
     let t: Vec<f64> = log.samples.iter().map(|s| s.t).collect();
     let q: Vec<Vec<f64>> = log.samples.iter().map(|s| s.q.clone()).collect();
-    let (first, der) =
-        differentiate(model, &t, &q, half_window).map_err(|e| log_err(source, e.to_string()))?;
+    let (first, der) = differentiate(model, &t, &q, half_window).map_err(|e| log_err(source, e.to_string()))?;
     let samples = der
         .into_iter()
         .enumerate()
@@ -293,12 +286,7 @@ pub fn to_samples(
 /// regressor; with 2e-5 rad it raises the whole-body CoM error of the
 /// identification from 2–4 mm to 72–94 mm at half window 3 (7.5–11 mm at
 /// half window 8). It is not used by `tauforge identify`.
-pub fn base_from_held_frame(
-    model: &Model,
-    log: &mut Log,
-    frame: &str,
-    source: &str,
-) -> Result<(), IdentifyError> {
+pub fn base_from_held_frame(model: &Model, log: &mut Log, frame: &str, source: &str) -> Result<(), IdentifyError> {
     use crate::engine::data::Data;
     use crate::engine::kinematics::{forward_kinematics, frame_placement};
     use crate::engine::spatial::Se3;
@@ -313,11 +301,7 @@ pub fn base_from_held_frame(
         if s.q.len() != model.nq {
             return Err(log_err(
                 source,
-                format!(
-                    "sample {k}: q has {} entries, expected {}",
-                    s.q.len(),
-                    model.nq
-                ),
+                format!("sample {k}: q has {} entries, expected {}", s.q.len(), model.nq),
             ));
         }
         let mut qb = s.q.clone();
@@ -457,9 +441,7 @@ mod tests {
         // Relative motion of the base, truth vs rebuilt: equal.
         let d0 = difference(&model, &traj[0].0, &traj[traj.len() - 1].0);
         let d1 = difference(&model, &log.samples[0].q, &log.samples[traj.len() - 1].q);
-        let e = (0..model.nv)
-            .map(|i| (d0[i] - d1[i]).abs())
-            .fold(0.0, f64::max);
+        let e = (0..model.nv).map(|i| (d0[i] - d1[i]).abs()).fold(0.0, f64::max);
         // And the base velocities the differentiation gives.
         let (der, _) = to_samples(&model, &log, 1, "mem.json").unwrap();
         let ev = der
@@ -506,9 +488,7 @@ mod tests {
                 },
             ],
         };
-        let e = to_samples(&model, &log, 1, "run.json")
-            .unwrap_err()
-            .to_string();
+        let e = to_samples(&model, &log, 1, "run.json").unwrap_err().to_string();
         assert!(e.contains("run.json") && e.contains("sample 1"), "{e}");
         q.pop();
         let log = Log {
@@ -522,15 +502,11 @@ mod tests {
             }],
             ..log
         };
-        let e = to_samples(&model, &log, 1, "run.json")
-            .unwrap_err()
-            .to_string();
+        let e = to_samples(&model, &log, 1, "run.json").unwrap_err().to_string();
         assert!(e.contains("sample 0: q has"), "{e}");
         let e = read_log("/nonexistent/x.json").unwrap_err().to_string();
         assert!(e.contains("/nonexistent/x.json"), "{e}");
-        let e = parse_log("{\"samples\": 3}", "bad.json")
-            .unwrap_err()
-            .to_string();
+        let e = parse_log("{\"samples\": 3}", "bad.json").unwrap_err().to_string();
         assert!(e.contains("bad.json"), "{e}");
     }
 }

@@ -52,11 +52,7 @@ impl ForceSplit {
     /// Contact wrenches measured, and the torques of the joints whose names
     /// satisfy `measured` (e.g. the legs, while the position-controlled
     /// upper body's torques are not available, as in the lecture).
-    pub fn with_joints(
-        model: &Model,
-        contacts: Vec<Contact>,
-        measured: impl Fn(&str) -> bool,
-    ) -> Self {
+    pub fn with_joints(model: &Model, contacts: Vec<Contact>, measured: impl Fn(&str) -> bool) -> Self {
         let n = contacts.len();
         let mut mj = vec![false; model.nv.saturating_sub(6)];
         for b in &model.bodies {
@@ -168,9 +164,7 @@ pub fn projection(
     }
     let nu_mat = if unmeasured_cols.is_empty() {
         // Exact selection of the rows free of unmeasured torques.
-        let keep: Vec<usize> = (0..nv)
-            .filter(|&r| r < 6 || split.measured_joints[r - 6])
-            .collect();
+        let keep: Vec<usize> = (0..nv).filter(|&r| r < 6 || split.measured_joints[r - 6]).collect();
         let mut n = DMatrix::zeros(keep.len(), nv);
         for (i, &r) in keep.iter().enumerate() {
             n[(i, r)] = 1.0;
@@ -188,11 +182,7 @@ pub fn projection(
         let (sv, u) = left_singular(&hu_t)?;
         let smax = sv.first().copied().unwrap_or(0.0);
         let tol = 1e-10 * smax * nv as f64;
-        let rank = sv
-            .iter()
-            .take(hu_t.ncols().min(nv))
-            .filter(|&&s| s > tol)
-            .count();
+        let rank = sv.iter().take(hu_t.ncols().min(nv)).filter(|&&s| s > tol).count();
         u.columns(rank, nv - rank).transpose()
     };
     Ok((nu_mat, fa))
@@ -230,11 +220,7 @@ pub fn stack(
         rows_per_sample.push(k);
         r += k;
     }
-    Ok(Projected {
-        a,
-        b,
-        rows_per_sample,
-    })
+    Ok(Projected { a, b, rows_per_sample })
 }
 
 #[cfg(test)]

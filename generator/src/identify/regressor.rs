@@ -39,9 +39,7 @@ pub struct ParamLayout {
 }
 
 /// Names of the per-body parameters, in φ order.
-pub const PARAM_NAMES: [&str; 10] = [
-    "m", "mcx", "mcy", "mcz", "ixx", "ixy", "ixz", "iyy", "iyz", "izz",
-];
+pub const PARAM_NAMES: [&str; 10] = ["m", "mcx", "mcy", "mcz", "ixx", "ixy", "ixz", "iyy", "iyz", "izz"];
 
 impl ParamLayout {
     /// The layout for `model`.
@@ -82,11 +80,7 @@ impl ParamLayout {
     /// A readable name of parameter `i`: `link.m`, `link.mcx`, ….
     pub fn name(&self, model: &Model, i: usize) -> String {
         let (b, k) = self.split(i);
-        let link = model
-            .bodies
-            .get(b)
-            .map(|x| x.link_name.as_str())
-            .unwrap_or("?");
+        let link = model.bodies.get(b).map(|x| x.link_name.as_str()).unwrap_or("?");
         format!("{link}.{}", PARAM_NAMES[k])
     }
 }
@@ -122,11 +116,7 @@ fn body_inertia(p: &[f64; 10]) -> BodyInertia {
 /// the rotational inertia about each body origin is kept from `model` (the
 /// convention of [`Regressor::fixed`]), so the returned model's inverse
 /// dynamics is exactly `A·φ + fixed`.
-pub fn with_parameters(
-    model: &Model,
-    layout: &ParamLayout,
-    phi: &DVector<f64>,
-) -> Result<Model, IdentifyError> {
+pub fn with_parameters(model: &Model, layout: &ParamLayout, phi: &DVector<f64>) -> Result<Model, IdentifyError> {
     check_len("φ", phi.as_slice(), layout.len())?;
     if layout.nbodies != model.nbodies() {
         return Err(IdentifyError::Length {
@@ -174,13 +164,7 @@ pub struct Regressor {
     pub fixed: DVector<f64>,
 }
 
-fn check_inputs(
-    prior: &Model,
-    layout: &ParamLayout,
-    q: &[f64],
-    v: &[f64],
-    a: &[f64],
-) -> Result<(), IdentifyError> {
+fn check_inputs(prior: &Model, layout: &ParamLayout, q: &[f64], v: &[f64], a: &[f64]) -> Result<(), IdentifyError> {
     check_len("q", q, prior.nq)?;
     check_len("v", v, prior.nv)?;
     check_len("a", a, prior.nv)?;
@@ -290,9 +274,7 @@ pub fn regressor(
             p[k] = 1.0;
             let unit = Inertia::<f64>::from_body(&body_inertia(&p));
             let (vb, ab) = (data.v[b], data.a[b]);
-            let mut f = unit
-                .mul_motion(&ab)
-                .add(&vb.cross_force(&unit.mul_motion(&vb)));
+            let mut f = unit.mul_motion(&ab).add(&vb.cross_force(&unit.mul_motion(&vb)));
             let col = b * layout.per_body() + k;
             let mut cursor = Some(b);
             while let Some(j) = cursor {
@@ -330,10 +312,7 @@ pub(crate) mod tests {
     use rand::Rng;
 
     pub(crate) fn humanoid() -> Model {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../examples/robots/humanoid38.urdf"
-        );
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/robots/humanoid38.urdf");
         load(path, &LoadOptions::default()).expect("humanoid38 loads")
     }
 
@@ -370,9 +349,7 @@ pub(crate) mod tests {
             let phi = parameters(&model, &layout);
             let f = &reg.a * &phi + &reg.fixed;
             let e = rel_err(&f, &tau);
-            println!(
-                "regressor with_inertia={with_inertia}: |A·φ + fixed − RNEA|/|RNEA| = {e:.2e}"
-            );
+            println!("regressor with_inertia={with_inertia}: |A·φ + fixed − RNEA|/|RNEA| = {e:.2e}");
             assert!(e < 1e-9, "{e}");
             if with_inertia {
                 assert!(
@@ -425,10 +402,7 @@ pub(crate) mod tests {
         let layout = ParamLayout::new(&model, false);
         let (q, v, a) = random_state(&model, 5);
         let soles = ["l_sole", "r_sole"].map(|n| model.frame_id(n).unwrap());
-        let contacts: Vec<Contact> = soles
-            .iter()
-            .map(|&frame| Contact::Flat6D { frame })
-            .collect();
+        let contacts: Vec<Contact> = soles.iter().map(|&frame| Contact::Flat6D { frame }).collect();
         let wrench = [
             [10.0, -20.0, 300.0, 4.0, -7.0, 1.5],
             [-5.0, 12.0, 250.0, -3.0, 6.0, -0.5],

@@ -165,9 +165,8 @@ pub fn true_robot(cad: &Model, seed: u64, max_shift: f64) -> TrueRobot {
 /// `r_sole` (empty when a frame is missing).
 pub fn leg_joints(model: &Model) -> Vec<usize> {
     match super::calibration::CalibrationProblem::for_feet(model, "imu", ["l_sole", "r_sole"])
-        .or_else(|_| {
-            super::calibration::CalibrationProblem::for_feet(model, "l_sole", ["l_sole", "r_sole"])
-        }) {
+        .or_else(|_| super::calibration::CalibrationProblem::for_feet(model, "l_sole", ["l_sole", "r_sole"]))
+    {
         Ok(p) => p.unknowns,
         Err(_) => Vec::new(),
     }
@@ -233,7 +232,10 @@ pub fn soles(model: &Model) -> Result<Vec<Contact>, IdentifyError> {
 
 /// The body whose (non-free-flyer) joint has configuration index `iq`.
 fn joint_body(model: &Model, iq: usize) -> Option<&crate::model::Body> {
-    model.bodies.iter().find(|b| b.idx_q == iq && b.kind != JointKind::FreeFlyer)
+    model
+        .bodies
+        .iter()
+        .find(|b| b.idx_q == iq && b.kind != JointKind::FreeFlyer)
 }
 
 fn joint_q(model: &Model, name: &str) -> Result<usize, IdentifyError> {
@@ -242,9 +244,7 @@ fn joint_q(model: &Model, name: &str) -> Result<usize, IdentifyError> {
         .iter()
         .find(|b| b.joint_name == name && b.kind != JointKind::FreeFlyer)
         .map(|b| b.idx_q)
-        .ok_or_else(|| {
-            IdentifyError::Synthetic(format!("model {} has no joint {name}", model.name))
-        })
+        .ok_or_else(|| IdentifyError::Synthetic(format!("model {} has no joint {name}", model.name)))
 }
 
 /// A configuration trajectory with both soles held at their initial poses
@@ -323,21 +323,12 @@ pub fn held_feet_trajectory(
     }
     let mut waves = Vec::new();
     for b in &model.bodies {
-        if b.kind == JointKind::FreeFlyer
-            || b.mimic.is_some()
-            || left.contains(&b.idx_q)
-            || right.contains(&b.idx_q)
-        {
+        if b.kind == JointKind::FreeFlyer || b.mimic.is_some() || left.contains(&b.idx_q) || right.contains(&b.idx_q) {
             continue;
         }
-        let arm = b.joint_name.contains("shoulder")
-            || b.joint_name.contains("elbow")
-            || b.joint_name.contains("wrist");
+        let arm = b.joint_name.contains("shoulder") || b.joint_name.contains("elbow") || b.joint_name.contains("wrist");
         let mut amp = if arm { exc.arms } else { 0.3 * exc.arms };
-        let (lo, hi) = (
-            b.limits.lower.unwrap_or(-3.0),
-            b.limits.upper.unwrap_or(3.0),
-        );
+        let (lo, hi) = (b.limits.lower.unwrap_or(-3.0), b.limits.upper.unwrap_or(3.0));
         amp = amp.min(0.5 * (hi - lo) - 0.1).max(0.0);
         let center = 0.0f64.clamp(lo + amp + 0.05, (hi - amp - 0.05).max(lo + amp + 0.05));
         waves.push(Wave {
@@ -348,11 +339,7 @@ pub fn held_feet_trajectory(
             phase: [g.uniform(0.0, 6.3), g.uniform(0.0, 6.3)],
         });
     }
-    let fs = [
-        g.uniform(0.15, 0.35),
-        g.uniform(0.2, 0.45),
-        g.uniform(0.25, 0.5),
-    ];
+    let fs = [g.uniform(0.15, 0.35), g.uniform(0.2, 0.45), g.uniform(0.25, 0.5)];
     let ph = [g.uniform(0.0, 6.3), g.uniform(0.0, 6.3)];
     let sub = exc.substeps.max(1);
     let h = exc.dt / sub as f64;
@@ -374,9 +361,7 @@ pub fn held_feet_trajectory(
         q[lar] = flat.q[lar] - sw;
         for w in &waves {
             q[w.iq] = w.center
-                + w.amp
-                    * ((two_pi * w.freq[0] * t + w.phase[0]).sin()
-                        + (two_pi * w.freq[1] * t + w.phase[1]).sin());
+                + w.amp * ((two_pi * w.freq[0] * t + w.phase[0]).sin() + (two_pi * w.freq[1] * t + w.phase[1]).sin());
         }
         // Base from the left sole: T_base = T_L · (base_T_L)⁻¹.
         let mut qb = q.clone();
@@ -408,9 +393,10 @@ pub fn held_feet_trajectory(
                     .map(|&c| full.column(c).clone_owned())
                     .collect::<Vec<_>>(),
             );
-            let step = jr.lu().solve(&e).ok_or_else(|| {
-                IdentifyError::Synthetic(format!("right leg singular at t = {t}"))
-            })?;
+            let step = jr
+                .lu()
+                .solve(&e)
+                .ok_or_else(|| IdentifyError::Synthetic(format!("right leg singular at t = {t}")))?;
             for (i, &iq) in right.iter().enumerate() {
                 q[iq] += step[i];
             }
@@ -422,9 +408,7 @@ pub fn held_feet_trajectory(
         }
         for b in &model.bodies {
             if let (Some(lo), Some(hi)) = (b.limits.lower, b.limits.upper) {
-                if b.kind != JointKind::FreeFlyer
-                    && !(q[b.idx_q] >= lo - 1e-9 && q[b.idx_q] <= hi + 1e-9)
-                {
+                if b.kind != JointKind::FreeFlyer && !(q[b.idx_q] >= lo - 1e-9 && q[b.idx_q] <= hi + 1e-9) {
                     return Err(IdentifyError::Synthetic(format!(
                         "joint {} at {} outside [{lo}, {hi}] at t = {t}",
                         b.joint_name, q[b.idx_q]
@@ -506,13 +490,7 @@ pub fn contact_split(
     let total: f64 = normal.iter().sum();
     let alpha: Vec<f64> = normal
         .iter()
-        .map(|n| {
-            if total > 0.0 {
-                (n / total).max(0.02)
-            } else {
-                1.0
-            }
-        })
+        .map(|n| if total > 0.0 { (n / total).max(0.02) } else { 1.0 })
         .collect();
     let w = solve(&alpha)?;
     let tau = &fj - &jjt * &w;
@@ -590,14 +568,7 @@ pub fn log_trial(truth: &Model, exc: &Excitation, noise: &Noise) -> Result<Trial
 
 /// The robot's world orientation of frame `imu` at the true `q`, rotated
 /// by the noise `exp(n)` in its own axes, as a quaternion `(x, y, z, w)`.
-fn imu_reading(
-    model: &Model,
-    data: &mut Data<f64>,
-    q: &[f64],
-    imu: usize,
-    sd: f64,
-    g: &mut SplitMix,
-) -> [f64; 4] {
+fn imu_reading(model: &Model, data: &mut Data<f64>, q: &[f64], imu: usize, sd: f64, g: &mut SplitMix) -> [f64; 4] {
     forward_kinematics(model, data, q);
     let m = frame_placement(model, data, imu);
     let n = [sd * g.normal(), sd * g.normal(), sd * g.normal()];
@@ -606,12 +577,10 @@ fn imu_reading(
 }
 
 fn imu_frame(model: &Model) -> Result<usize, IdentifyError> {
-    model
-        .frame_id("imu")
-        .ok_or_else(|| IdentifyError::UnknownFrame {
-            model: model.name.clone(),
-            frame: "imu".into(),
-        })
+    model.frame_id("imu").ok_or_else(|| IdentifyError::UnknownFrame {
+        model: model.name.clone(),
+        frame: "imu".into(),
+    })
 }
 
 /// The log a robot with sensors `noise` writes of `trial` (log period
@@ -740,21 +709,18 @@ pub fn calibration_poses(
     }
     let mut data = Data::<f64>::new(model);
     forward_kinematics(model, &mut data, &q0);
-    let (l0, r0) = (
-        frame_placement(model, &data, fl),
-        frame_placement(model, &data, fr),
-    );
+    let (l0, r0) = (frame_placement(model, &data, fl), frame_placement(model, &data, fr));
     // Sole half-sizes from the corner frames.
     let mut half = [f64::MAX; 2];
     for (sole, base) in [("l_sole", &l0), ("r_sole", &r0)] {
         let (mut hx, mut hy) = (0.0f64, 0.0f64);
         for c in ["fl", "fr", "rl", "rr"] {
-            let id = model.frame_id(&format!("{sole}_{c}")).ok_or_else(|| {
-                IdentifyError::UnknownFrame {
+            let id = model
+                .frame_id(&format!("{sole}_{c}"))
+                .ok_or_else(|| IdentifyError::UnknownFrame {
                     model: model.name.clone(),
                     frame: format!("{sole}_{c}"),
-                }
-            })?;
+                })?;
             let p = frame_placement(model, &data, id);
             let d = mul_mtv(&base.rot, &sub3(&p.trans, &base.trans));
             hx = hx.max(d[0].abs());
@@ -838,12 +804,12 @@ pub fn calibration_poses(
             continue;
         }
         let margin = 5f64.to_radians();
-        let inside = legs_q.iter().all(|&iq| {
-            match joint_body(model, iq).map(|b| (b.limits.lower, b.limits.upper)) {
+        let inside = legs_q.iter().all(
+            |&iq| match joint_body(model, iq).map(|b| (b.limits.lower, b.limits.upper)) {
                 Some((Some(lo), Some(hi))) => q[iq] > lo + margin && q[iq] < hi - margin,
                 _ => true,
-            }
-        });
+            },
+        );
         if !inside {
             continue;
         }
@@ -884,10 +850,7 @@ pub fn calibration_log(
             .zip(&truth.joint_offsets)
             .map(|(x, d)| x - d + noise.encoder * g.normal())
             .collect();
-        out.push(CalibrationPose {
-            joints,
-            imu: reading,
-        });
+        out.push(CalibrationPose { joints, imu: reading });
     }
     Ok(out)
 }
@@ -904,14 +867,10 @@ pub fn cop(w: &[f64]) -> ([f64; 2], f64) {
 mod tests {
     use super::*;
     use crate::identify::calibration::{calibrate, CalibrationProblem, CalibrationSample};
-    use crate::identify::estimate::{
-        bounded, results_table, rms_error, tsvd, Bounds, Factored, Method, Symmetry,
-    };
+    use crate::identify::estimate::{bounded, results_table, rms_error, tsvd, Bounds, Factored, Method, Symmetry};
     use crate::identify::log::to_samples;
     use crate::identify::partial::{stack, ForceSplit, Projected};
-    use crate::identify::regressor::{
-        com_of, parameters, tests::humanoid, with_parameters, ParamLayout,
-    };
+    use crate::identify::regressor::{com_of, parameters, tests::humanoid, with_parameters, ParamLayout};
 
     const NOISE: Noise = Noise {
         force: 2.0,
@@ -954,10 +913,7 @@ mod tests {
             "truth is left/right symmetric"
         );
         for (b, body) in truth.model.bodies.iter().enumerate() {
-            let (c, c0) = (
-                body.inertia.com().unwrap(),
-                cad.bodies[b].inertia.com().unwrap(),
-            );
+            let (c, c0) = (body.inertia.com().unwrap(), cad.bodies[b].inertia.com().unwrap());
             let d = (0..3).map(|k| (c[k] - c0[k]).abs()).fold(0.0, f64::max);
             assert!(d <= 0.02 + 1e-12);
             let ev = crate::model::pose::sym3_eigenvalues(&body.inertia.inertia_com());
@@ -993,15 +949,7 @@ mod tests {
                 }
             }
             let (mut jc, mut drift) = (Vec::new(), Vec::new());
-            contact_jacobian(
-                &truth.model,
-                &mut data,
-                q,
-                v,
-                &contacts,
-                &mut jc,
-                &mut drift,
-            );
+            contact_jacobian(&truth.model, &mut data, q, v, &contacts, &mut jc, &mut drift);
             let jc = DMatrix::from_row_slice(12, truth.model.nv, &jc);
             let vv = DVector::from_column_slice(v);
             max_jv = max_jv.max((&jc * &vv).amax());
@@ -1218,19 +1166,13 @@ mod tests {
             1e3 * worst_c,
             &s.noise_rms[1..]
         );
-        assert!(
-            (tm - tm_true).abs() < 0.01 * tm_true,
-            "total mass within 1 %"
-        );
+        assert!((tm - tm_true).abs() < 0.01 * tm_true, "total mass within 1 %");
         // Loose: the weakest kept directions (σ down to σ_max/κ) carry the
         // noise amplified by up to κ and the error of the inertias held at
         // the CAD values.
         assert!(kept_err < 0.25, "kept directions: {kept_err}");
         if let Some(tol) = com_tol {
-            assert!(
-                worst_com < tol,
-                "whole-body CoM within {tol} m: {worst_com}"
-            );
+            assert!(worst_com < tol, "whole-body CoM within {tol} m: {worst_com}");
         }
         assert!(worst_m < 0.05, "identifiable masses within 5 %");
         assert!(worst_c < 0.005, "identifiable CoMs within 5 mm");
@@ -1246,11 +1188,7 @@ mod tests {
     }
 
     fn trials() -> Vec<Excitation> {
-        vec![
-            Excitation::trial(11),
-            Excitation::trial(12),
-            Excitation::trial(13),
-        ]
+        vec![Excitation::trial(11), Excitation::trial(12), Excitation::trial(13)]
     }
 
     #[test]
@@ -1275,42 +1213,20 @@ mod tests {
         );
         let bounds = Bounds::from_prior(&s.cad, &s.layout, 0.05, 3.0, 0.3);
         let g = bounded(&f, &bounds, 1e3, &prior).unwrap();
-        println!(
-            "gradient: {} iterations, {} at bounds",
-            g.iterations, g.active
-        );
-        check_against_truth(
-            &s,
-            &g.phi,
-            &f,
-            1e3,
-            "legs measured, gradient, cond 1e3",
-            Some(0.005),
-        );
+        println!("gradient: {} iterations, {} at bounds", g.iterations, g.active);
+        check_against_truth(&s, &g.phi, &f, 1e3, "legs measured, gradient, cond 1e3", Some(0.005));
         // The same from the uncalibrated logs: the offsets bias the fit.
         let fu = Factored::new(&s.uncalibrated[0].a, &s.uncalibrated[0].b).unwrap();
         let gu = bounded(&fu, &bounds, 1e3, &prior).unwrap();
         let held_cal: Vec<f64> = s.held_out.iter().map(|p| rms_error(p, &g.phi)).collect();
-        let held_unc: Vec<f64> = s.uncalibrated[1..]
-            .iter()
-            .map(|p| rms_error(p, &gu.phi))
-            .collect();
+        let held_unc: Vec<f64> = s.uncalibrated[1..].iter().map(|p| rms_error(p, &gu.phi)).collect();
         println!("held-out RMS, calibrated {held_cal:.3?} vs uncalibrated logs {held_unc:.3?}");
         for (c, u) in held_cal.iter().zip(&held_unc) {
             assert!(c < u, "calibration must help: {c} vs {u}");
         }
         let sym = Symmetry::new(&s.cad, &s.layout);
         let held: Vec<&Projected> = s.held_out.iter().collect();
-        let table = results_table(
-            &s.layout,
-            &s.train,
-            &held,
-            &prior,
-            &bounds,
-            &sym,
-            &[1e6, 1e3, 1e2],
-        )
-        .unwrap();
+        let table = results_table(&s.layout, &s.train, &held, &prior, &bounds, &sym, &[1e6, 1e3, 1e2]).unwrap();
         println!("{}", table.markdown());
         for e in &table.entries {
             if e.method == Method::Gradient {
@@ -1322,10 +1238,7 @@ mod tests {
         }
         let e = table.get(Method::Gradient, true, 1e3).unwrap();
         for (h, n) in e.errors[1..].iter().zip(&s.noise_rms[1..]) {
-            assert!(
-                *h <= 2.0 * n,
-                "symmetric gradient held-out {h} vs noise {n}"
-            );
+            assert!(*h <= 2.0 * n, "symmetric gradient held-out {h} vs noise {n}");
         }
     }
 
@@ -1342,13 +1255,6 @@ mod tests {
         );
         let bounds = Bounds::from_prior(&s.cad, &s.layout, 0.05, 3.0, 0.3);
         let g = bounded(&f, &bounds, 1e3, &prior).unwrap();
-        check_against_truth(
-            &s,
-            &g.phi,
-            &f,
-            1e3,
-            "base only, gradient, cond 1e3",
-            Some(0.005),
-        );
+        check_against_truth(&s, &g.phi, &f, 1e3, "base only, gradient, cond 1e3", Some(0.005));
     }
 }

@@ -35,11 +35,7 @@ fn parse3(s: Option<&str>, file: &str, element: &str) -> Result<[f64; 3], Identi
         })
         .collect::<Result<_, _>>()?;
     if v.len() != 3 {
-        return Err(urdf_err(
-            file,
-            element,
-            format!("{s:?} must have 3 numbers"),
-        ));
+        return Err(urdf_err(file, element, format!("{s:?} must have 3 numbers")));
     }
     Ok([v[0], v[1], v[2]])
 }
@@ -102,8 +98,7 @@ pub fn write_inertials(
             "identified model has a different number of bodies",
         ));
     }
-    let doc =
-        roxmltree::Document::parse(text).map_err(|e| urdf_err(file, "robot", e.to_string()))?;
+    let doc = roxmltree::Document::parse(text).map_err(|e| urdf_err(file, "robot", e.to_string()))?;
     let mut edits: Vec<(std::ops::Range<usize>, String)> = Vec::new();
     for (b, body) in cad.bodies.iter().enumerate() {
         let (c, n) = (&body.inertia, &identified.bodies[b].inertia);
@@ -209,16 +204,11 @@ pub fn write_joint_offsets(
     offsets: &[(String, f64)],
 ) -> Result<String, IdentifyError> {
     use crate::model::JointKind;
-    let doc =
-        roxmltree::Document::parse(text).map_err(|e| urdf_err(file, "robot", e.to_string()))?;
+    let doc = roxmltree::Document::parse(text).map_err(|e| urdf_err(file, "robot", e.to_string()))?;
     let mut edits: Vec<(std::ops::Range<usize>, String)> = Vec::new();
     for (name, delta) in offsets {
         if !delta.is_finite() {
-            return Err(urdf_err(
-                file,
-                &format!("joint {name}"),
-                "non-finite offset",
-            ));
+            return Err(urdf_err(file, &format!("joint {name}"), "non-finite offset"));
         }
         if *delta == 0.0 {
             continue;
@@ -248,11 +238,7 @@ pub fn write_joint_offsets(
             JointKind::Prismatic { axis } => {
                 let d = crate::model::pose::mat_vec(&ro, &axis);
                 (
-                    [
-                        xyz[0] + delta * d[0],
-                        xyz[1] + delta * d[1],
-                        xyz[2] + delta * d[2],
-                    ],
+                    [xyz[0] + delta * d[0], xyz[1] + delta * d[1], xyz[2] + delta * d[2]],
                     rpy,
                 )
             }
@@ -284,9 +270,10 @@ pub fn write_joint_offsets(
             for a in limit.attributes() {
                 let v = match a.name() {
                     "lower" | "upper" => {
-                        let x: f64 = a.value().parse().map_err(|e| {
-                            urdf_err(file, &format!("{el} <limit>"), format!("{}: {e}", a.name()))
-                        })?;
+                        let x: f64 = a
+                            .value()
+                            .parse()
+                            .map_err(|e| urdf_err(file, &format!("{el} <limit>"), format!("{}: {e}", a.name())))?;
                         format!("{}", x - delta)
                     }
                     _ => a.value().to_string(),
@@ -316,10 +303,7 @@ mod tests {
 
     #[test]
     fn urdf_write_roundtrip_of_true_robot() {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../examples/robots/humanoid38.urdf"
-        );
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/robots/humanoid38.urdf");
         let text = std::fs::read_to_string(path).unwrap();
         let cad = parse(&text, path, &LoadOptions::default()).unwrap();
         let truth = true_robot(&cad, 1, 0.02);
@@ -327,17 +311,9 @@ mod tests {
         let back = parse(&out, "identified.urdf", &LoadOptions::default()).unwrap();
         for (b, body) in back.bodies.iter().enumerate() {
             let t = &truth.model.bodies[b].inertia;
-            assert!(
-                (body.inertia.mass - t.mass).abs() < 1e-9,
-                "{}",
-                body.link_name
-            );
+            assert!((body.inertia.mass - t.mass).abs() < 1e-9, "{}", body.link_name);
             for k in 0..3 {
-                assert!(
-                    (body.inertia.h[k] - t.h[k]).abs() < 1e-9,
-                    "{}",
-                    body.link_name
-                );
+                assert!((body.inertia.h[k] - t.h[k]).abs() < 1e-9, "{}", body.link_name);
             }
         }
         // Kinematics untouched: everything outside <inertial> is identical.
@@ -360,10 +336,7 @@ mod tests {
     fn urdf_write_joint_offsets_fold_into_origins() {
         use crate::engine::data::Data;
         use crate::engine::kinematics::{forward_kinematics, frame_placement};
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../examples/robots/humanoid38.urdf"
-        );
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/robots/humanoid38.urdf");
         let text = std::fs::read_to_string(path).unwrap();
         let cad = parse(&text, path, &LoadOptions::default()).unwrap();
         let truth = true_robot(&cad, 1, 0.02);
@@ -395,10 +368,7 @@ mod tests {
             forward_kinematics(&back, &mut db, &q_meas);
             for (f, frame) in cad.frames.iter().enumerate() {
                 let fb = back.frame_id(&frame.name).unwrap();
-                let (a, b) = (
-                    frame_placement(&cad, &dc, f),
-                    frame_placement(&back, &db, fb),
-                );
+                let (a, b) = (frame_placement(&cad, &dc, f), frame_placement(&back, &db, fb));
                 for i in 0..3 {
                     worst = worst.max((a.trans[i] - b.trans[i]).abs());
                     for j in 0..3 {
@@ -430,17 +400,12 @@ mod tests {
 
     #[test]
     fn urdf_write_rejects_negative_mass() {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../examples/robots/humanoid38.urdf"
-        );
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/robots/humanoid38.urdf");
         let text = std::fs::read_to_string(path).unwrap();
         let cad = parse(&text, path, &LoadOptions::default()).unwrap();
         let mut bad = cad.clone();
         bad.bodies[3].inertia.mass = -1.0;
-        let e = write_inertials(&text, path, &cad, &bad, false)
-            .unwrap_err()
-            .to_string();
+        let e = write_inertials(&text, path, &cad, &bad, false).unwrap_err().to_string();
         assert!(
             e.contains(&cad.bodies[3].link_name) && e.contains("not positive"),
             "{e}"

@@ -31,7 +31,12 @@ impl ModelError {
         element: impl Into<String>,
         reason: impl Into<String>,
     ) -> Self {
-        ModelError { file: file.into(), line, element: element.into(), reason: reason.into() }
+        ModelError {
+            file: file.into(),
+            line,
+            element: element.into(),
+            reason: reason.into(),
+        }
     }
 }
 

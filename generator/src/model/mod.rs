@@ -54,7 +54,11 @@ pub struct BodyInertia {
 
 impl BodyInertia {
     /// A body with no mass.
-    pub const ZERO: BodyInertia = BodyInertia { mass: 0.0, h: [0.0; 3], inertia_o: [[0.0; 3]; 3] };
+    pub const ZERO: BodyInertia = BodyInertia {
+        mass: 0.0,
+        h: [0.0; 3],
+        inertia_o: [[0.0; 3]; 3],
+    };
 }
 
 /// What a movable joint does.

@@ -83,7 +83,11 @@ pub fn mat_vec(a: &Mat3, v: &Vec3) -> Vec3 {
 
 /// `aᵀ`.
 pub fn transpose(a: &Mat3) -> Mat3 {
-    [[a[0][0], a[1][0], a[2][0]], [a[0][1], a[1][1], a[2][1]], [a[0][2], a[1][2], a[2][2]]]
+    [
+        [a[0][0], a[1][0], a[2][0]],
+        [a[0][1], a[1][1], a[2][1]],
+        [a[0][2], a[1][2], a[2][2]],
+    ]
 }
 
 /// `a + b`.
@@ -125,7 +129,11 @@ pub fn skew(v: &Vec3) -> Mat3 {
 
 /// `a × b`.
 pub fn cross(a: &Vec3, b: &Vec3) -> Vec3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 /// `a · b`.
@@ -144,7 +152,10 @@ fn all_finite33(m: &Mat3) -> bool {
 impl Pose {
     /// The pose of a URDF `<origin xyz rpy>`.
     pub fn from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Pose {
-        Pose { rot: rpy_to_rot(rpy), trans: xyz }
+        Pose {
+            rot: rpy_to_rot(rpy),
+            trans: xyz,
+        }
     }
 
     /// `self ∘ other`: `other` maps C → B, `self` maps B → A; the result
@@ -161,7 +172,10 @@ impl Pose {
     pub fn inverse(&self) -> Pose {
         let rt = transpose(&self.rot);
         let t = mat_vec(&rt, &self.trans);
-        Pose { rot: rt, trans: [-t[0], -t[1], -t[2]] }
+        Pose {
+            rot: rt,
+            trans: [-t[0], -t[1], -t[2]],
+        }
     }
 
     /// A point given in the child frame, expressed in the parent frame.
@@ -189,7 +203,11 @@ impl Pose {
         let cross_terms = mat_add(&mat_mul(&srh, &sp), &mat_mul(&sp, &srh));
         let pp = mat_scale(m, &mat_mul(&sp, &sp));
         let inertia_o = mat_sub(&mat_sub(&rirt, &cross_terms), &pp);
-        BodyInertia { mass: m, h, inertia_o: symmetrize(&inertia_o) }
+        BodyInertia {
+            mass: m,
+            h,
+            inertia_o: symmetrize(&inertia_o),
+        }
     }
 
     /// True when every entry is finite.
@@ -260,7 +278,10 @@ impl BodyInertia {
     pub fn inertia_com(&self) -> Mat3 {
         if self.mass > 0.0 {
             let sh = skew(&self.h);
-            symmetrize(&mat_add(&self.inertia_o, &mat_scale(1.0 / self.mass, &mat_mul(&sh, &sh))))
+            symmetrize(&mat_add(
+                &self.inertia_o,
+                &mat_scale(1.0 / self.mass, &mat_mul(&sh, &sh)),
+            ))
         } else {
             self.inertia_o
         }
@@ -454,14 +475,24 @@ mod tests {
         // 1.5708 is 3.7e-6 off π/2 and 1.570796325 1.8e-9 off: real angles.
         for a in [1.5708, 1.570796325, FRAC_PI_2 + 2e-11, 0.3, -2.0, 1e7 * FRAC_PI_2] {
             let (gs, gc) = super::quarter_turn_sin_cos(a);
-            assert_eq!((gs.to_bits(), gc.to_bits()), (libm::sin(a).to_bits(), libm::cos(a).to_bits()), "angle {a}");
+            assert_eq!(
+                (gs.to_bits(), gc.to_bits()),
+                (libm::sin(a).to_bits(), libm::cos(a).to_bits()),
+                "angle {a}"
+            );
         }
         // Talos' wrist frames: yaw −3π/2 then +3π/2 (left) make the exact
         // identity (they did before too: cos is even), and −π/2 twice
         // (right) an exact half turn (before: 9.8e-12 off the diagonal).
-        let r = mat_mul(&rpy_to_rot([0.0, 0.0, -4.71238898038]), &rpy_to_rot([0.0, 0.0, 4.71238898038]));
+        let r = mat_mul(
+            &rpy_to_rot([0.0, 0.0, -4.71238898038]),
+            &rpy_to_rot([0.0, 0.0, 4.71238898038]),
+        );
         assert_eq!(r, MAT3_IDENTITY);
-        let r = mat_mul(&rpy_to_rot([0.0, 0.0, -1.57079632679]), &rpy_to_rot([0.0, 0.0, -1.57079632679]));
+        let r = mat_mul(
+            &rpy_to_rot([0.0, 0.0, -1.57079632679]),
+            &rpy_to_rot([0.0, 0.0, -1.57079632679]),
+        );
         assert_eq!(r, [[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]);
     }
 

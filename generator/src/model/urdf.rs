@@ -27,9 +27,9 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use super::pose::{congruence6, force_transform, inertia_tensor, spatial_inertia, InertiaDefects, Mat3, Mat6};
 pub use super::error::ModelError;
 pub use super::pose::rpy_to_rot;
+use super::pose::{congruence6, force_transform, inertia_tensor, spatial_inertia, InertiaDefects, Mat3, Mat6};
 use super::{BaseKind, Body, BodyInertia, Frame, FrameKind, JointKind, Limits, Mimic, Model, Pose};
 
 /// Options of [`load`] and [`parse`].
@@ -54,7 +54,12 @@ pub struct LoadOptions {
 
 impl Default for LoadOptions {
     fn default() -> Self {
-        LoadOptions { floating_base: true, couple_mimic: false, gravity: [0.0, 0.0, -9.81], lenient: false }
+        LoadOptions {
+            floating_base: true,
+            couple_mimic: false,
+            gravity: [0.0, 0.0, -9.81],
+            lenient: false,
+        }
     }
 }
 
@@ -104,8 +109,13 @@ pub fn parse(xml: &str, source_name: &str, opts: &LoadOptions) -> Result<Model, 
     // urdf-rs reads only what dynamics needs: it is stricter than urdfdom on
     // visuals (e.g. it rejects the `<texture/>` without filename of icub's
     // and romeo's files), and those were already checked by the scan.
-    let robot = urdf_rs::read_from_string(&strip_ranges(xml, &scan.cosmetic))
-        .map_err(|e| cx.err(Some(scan.robot_line), "robot", format!("urdf-rs could not read the file: {e}")))?;
+    let robot = urdf_rs::read_from_string(&strip_ranges(xml, &scan.cosmetic)).map_err(|e| {
+        cx.err(
+            Some(scan.robot_line),
+            "robot",
+            format!("urdf-rs could not read the file: {e}"),
+        )
+    })?;
     let (links, joints) = merge_parsed(&scan, &robot, &cx)?;
     let graph = check_graph(&scan, &links, &joints, &cx)?;
     let mut warnings = Vec::new();
@@ -123,11 +133,25 @@ pub fn parse(xml: &str, source_name: &str, opts: &LoadOptions) -> Result<Model, 
     }
     resolve_mimics(&mut built, &joints, opts, &cx, &mut warnings)?;
     check_mass_matrix(&built, &joints, opts, &cx, &mut warnings)?;
-    let nq = built.bodies.iter().filter(|b| b.mimic.is_none()).map(|b| b.kind.nq()).sum();
-    let nv = built.bodies.iter().filter(|b| b.mimic.is_none()).map(|b| b.kind.nv()).sum();
+    let nq = built
+        .bodies
+        .iter()
+        .filter(|b| b.mimic.is_none())
+        .map(|b| b.kind.nq())
+        .sum();
+    let nv = built
+        .bodies
+        .iter()
+        .filter(|b| b.mimic.is_none())
+        .map(|b| b.kind.nv())
+        .sum();
     Ok(Model {
         name: scan.robot_name,
-        base: if opts.floating_base { BaseKind::Floating } else { BaseKind::Fixed },
+        base: if opts.floating_base {
+            BaseKind::Floating
+        } else {
+            BaseKind::Fixed
+        },
         bodies: built.bodies,
         frames: built.frames,
         nq,
@@ -162,7 +186,12 @@ struct Lines {
 impl Lines {
     fn new(text: &str) -> Lines {
         let mut starts = vec![0];
-        starts.extend(text.bytes().enumerate().filter(|(_, b)| *b == b'\n').map(|(i, _)| i + 1));
+        starts.extend(
+            text.bytes()
+                .enumerate()
+                .filter(|(_, b)| *b == b'\n')
+                .map(|(i, _)| i + 1),
+        );
         Lines { starts }
     }
     fn line(&self, pos: usize) -> u32 {
@@ -289,7 +318,10 @@ fn first_child<'a, 'i>(node: roxmltree::Node<'a, 'i>, tag: &str) -> Option<roxml
 }
 
 fn scan_xml(xml: &str, cx: &Cx<'_>) -> Result<Scan, ModelError> {
-    let popts = roxmltree::ParsingOptions { allow_dtd: true, ..roxmltree::ParsingOptions::default() };
+    let popts = roxmltree::ParsingOptions {
+        allow_dtd: true,
+        ..roxmltree::ParsingOptions::default()
+    };
     let doc = roxmltree::Document::parse_with_options(xml, popts)
         .map_err(|e| cx.err(Some(e.pos().row), "xml", format!("malformed XML: {e}")))?;
     let lines = Lines::new(xml);
@@ -342,13 +374,11 @@ fn scan_xml(xml: &str, cx: &Cx<'_>) -> Result<Scan, ModelError> {
                 }
                 let inertial = first_child(top, "inertial");
                 if let Some(inl) = inertial {
-                    let mass = first_child(inl, "mass").ok_or_else(|| {
-                        cx.err(Some(line_of(inl)), element_path(inl), "missing <mass> element")
-                    })?;
+                    let mass = first_child(inl, "mass")
+                        .ok_or_else(|| cx.err(Some(line_of(inl)), element_path(inl), "missing <mass> element"))?;
                     need(mass, "value")?;
-                    let inertia = first_child(inl, "inertia").ok_or_else(|| {
-                        cx.err(Some(line_of(inl)), element_path(inl), "missing <inertia> element")
-                    })?;
+                    let inertia = first_child(inl, "inertia")
+                        .ok_or_else(|| cx.err(Some(line_of(inl)), element_path(inl), "missing <inertia> element"))?;
                     for a in ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"] {
                         need(inertia, a)?;
                     }
@@ -396,7 +426,11 @@ fn scan_xml(xml: &str, cx: &Cx<'_>) -> Result<Scan, ModelError> {
                 };
                 let link_of = |which: &str| {
                     let el = first_child(top, which).ok_or_else(|| {
-                        cx.err(Some(line), format!("joint \"{name}\""), format!("missing <{which}> element"))
+                        cx.err(
+                            Some(line),
+                            format!("joint \"{name}\""),
+                            format!("missing <{which}> element"),
+                        )
                     })?;
                     Ok::<_, ModelError>((need(el, "link")?.to_string(), line_of(el)))
                 };
@@ -455,7 +489,11 @@ fn scan_xml(xml: &str, cx: &Cx<'_>) -> Result<Scan, ModelError> {
 /// The value of a required attribute.
 fn need_attr<'a>(n: roxmltree::Node<'a, '_>, attr: &str, lines: &Lines, cx: &Cx<'_>) -> Result<&'a str, ModelError> {
     n.attribute(attr).ok_or_else(|| {
-        cx.err(Some(lines.line(n.range().start)), element_path(n), format!("missing attribute \"{attr}\""))
+        cx.err(
+            Some(lines.line(n.range().start)),
+            element_path(n),
+            format!("missing attribute \"{attr}\""),
+        )
     })
 }
 
@@ -477,7 +515,9 @@ fn check_numbers(top: roxmltree::Node<'_, '_>, lines: &Lines, cx: &Cx<'_>) -> Re
             let mut count = 0;
             for tok in a.value().split_whitespace() {
                 count += 1;
-                let x: f64 = tok.parse().map_err(|_| err(format!("has \"{tok}\", which is not a number")))?;
+                let x: f64 = tok
+                    .parse()
+                    .map_err(|_| err(format!("has \"{tok}\", which is not a number")))?;
                 if !x.is_finite() {
                     return Err(err(format!("is not finite ({tok})")));
                 }
@@ -540,8 +580,12 @@ fn merge_parsed(
     if robot.joints.len() != scan.joints.len() {
         return Err(mismatch("joints"));
     }
-    let link_index: HashMap<&str, usize> =
-        scan.links.iter().enumerate().map(|(i, l)| (l.name.as_str(), i)).collect();
+    let link_index: HashMap<&str, usize> = scan
+        .links
+        .iter()
+        .enumerate()
+        .map(|(i, l)| (l.name.as_str(), i))
+        .collect();
     let mut links = Vec::with_capacity(scan.links.len());
     for (s, l) in scan.links.iter().zip(&robot.links) {
         if s.name != l.name {
@@ -582,8 +626,14 @@ fn merge_parsed(
         };
         let kind = match s.jtype {
             JType::Fixed => JKind::Fixed,
-            JType::Revolute => JKind::Movable(JointKind::Revolute { axis: unit_axis()?, continuous: false }),
-            JType::Continuous => JKind::Movable(JointKind::Revolute { axis: unit_axis()?, continuous: true }),
+            JType::Revolute => JKind::Movable(JointKind::Revolute {
+                axis: unit_axis()?,
+                continuous: false,
+            }),
+            JType::Continuous => JKind::Movable(JointKind::Revolute {
+                axis: unit_axis()?,
+                continuous: true,
+            }),
             JType::Prismatic => JKind::Movable(JointKind::Prismatic { axis: unit_axis()? }),
         };
         let origin = Pose::from_xyz_rpy(j.origin.xyz.0, j.origin.rpy.0);
@@ -768,13 +818,16 @@ fn judge_defects(d: &InertiaDefects, extra_tol: f64, policy: Policy) -> Result<O
     let Policy { slack, lenient } = policy;
     let tol = INERTIA_REL_TOL * d.trace.max(0.0) + extra_tol;
     let [l0, l1, l2] = d.principal;
-    let describe = |what: &str, by: f64| {
-        format!("{what} (principal moments {l0:.4e}, {l1:.4e}, {l2:.4e} kg·m², off by {by:.4e})")
-    };
+    let describe =
+        |what: &str, by: f64| format!("{what} (principal moments {l0:.4e}, {l1:.4e}, {l2:.4e} kg·m², off by {by:.4e})");
     let mut note: Option<String> = None;
     for (bad, what, waivable) in [
         (d.not_psd, "the inertia tensor is not positive semi-definite", true),
-        (d.triangle, "the inertia tensor breaks the triangle inequality (largest principal moment > sum of the other two)", true),
+        (
+            d.triangle,
+            "the inertia tensor breaks the triangle inequality (largest principal moment > sum of the other two)",
+            true,
+        ),
     ] {
         if bad > tol + slack {
             if !waivable {
@@ -786,7 +839,10 @@ fn judge_defects(d: &InertiaDefects, extra_tol: f64, policy: Policy) -> Result<O
             // Both defects may be present: keep every description.
             let d = describe(what, bad);
             note = Some(match note {
-                Some(n) if n.ends_with(LENIENT_NOTE) => format!("{}; {d}; kept as is{LENIENT_NOTE}", n.trim_end_matches(LENIENT_NOTE).trim_end_matches("; kept as is")),
+                Some(n) if n.ends_with(LENIENT_NOTE) => format!(
+                    "{}; {d}; kept as is{LENIENT_NOTE}",
+                    n.trim_end_matches(LENIENT_NOTE).trim_end_matches("; kept as is")
+                ),
                 _ => format!("{d}; kept as is{LENIENT_NOTE}"),
             });
             continue;
@@ -883,10 +939,16 @@ fn build_tree(
         b.body_links.push(vec![root]);
         b.body_joint.push(None);
         link_body[root] = Some(0);
-        b.frames.push(frame("root_joint", Some(0), Pose::IDENTITY, FrameKind::Joint));
+        b.frames
+            .push(frame("root_joint", Some(0), Pose::IDENTITY, FrameKind::Joint));
     }
     // Fixed base: the root link is the world; its inertia is dropped.
-    b.frames.push(frame(&links[root].name, link_body[root], Pose::IDENTITY, FrameKind::Link));
+    b.frames.push(frame(
+        &links[root].name,
+        link_body[root],
+        Pose::IDENTITY,
+        FrameKind::Link,
+    ));
 
     // Pre-order walk; children pushed in reverse so that they pop sorted.
     let mut stack: Vec<usize> = graph.children[root].iter().rev().copied().collect();
@@ -928,8 +990,10 @@ fn build_tree(
                 b.body_links.push(vec![c]);
                 b.body_joint.push(Some(ji));
                 b.joint_body[ji] = Some(bi);
-                b.frames.push(frame(&j.name, Some(bi), Pose::IDENTITY, FrameKind::Joint));
-                b.frames.push(frame(&links[c].name, Some(bi), Pose::IDENTITY, FrameKind::Link));
+                b.frames
+                    .push(frame(&j.name, Some(bi), Pose::IDENTITY, FrameKind::Joint));
+                b.frames
+                    .push(frame(&links[c].name, Some(bi), Pose::IDENTITY, FrameKind::Link));
                 link_body[c] = Some(bi);
                 link_pose[c] = Pose::IDENTITY;
             }
@@ -947,7 +1011,12 @@ fn build_tree(
 }
 
 fn frame(name: &str, body: Option<usize>, placement: Pose, kind: FrameKind) -> Frame {
-    Frame { name: name.to_string(), body, placement, kind }
+    Frame {
+        name: name.to_string(),
+        body,
+        placement,
+        kind,
+    }
 }
 
 // ---------------------------------------------------------------------------
@@ -1014,7 +1083,9 @@ fn resolve_mimics(
                 let el = format!("joint \"{}\" <mimic>", j.name);
                 let reason = format!("mimics unknown joint \"{}\"", m.joint);
                 if opts.lenient && !opts.couple_mimic {
-                    warnings.push(format!("{el}: {reason}; ignored, mimic joints are not coupled{LENIENT_NOTE}"));
+                    warnings.push(format!(
+                        "{el}: {reason}; ignored, mimic joints are not coupled{LENIENT_NOTE}"
+                    ));
                     continue;
                 }
                 let hint = if opts.couple_mimic { "" } else { LENIENT_HINT };
@@ -1030,7 +1101,9 @@ fn resolve_mimics(
         let j = &joints[ji];
         let Some(m) = &j.mimic else { continue };
         let el = format!("joint \"{}\" <mimic>", j.name);
-        let Some(&mi) = by_name.get(m.joint.as_str()) else { continue };
+        let Some(&mi) = by_name.get(m.joint.as_str()) else {
+            continue;
+        };
         let master = &joints[mi];
         let Some(master_body) = b.joint_body[mi] else {
             return Err(cx.err(
@@ -1043,7 +1116,10 @@ fn resolve_mimics(
             return Err(cx.err(
                 j.mimic_line,
                 el,
-                format!("mimics \"{}\", which is itself a mimic joint (chains are not supported)", master.name),
+                format!(
+                    "mimics \"{}\", which is itself a mimic joint (chains are not supported)",
+                    master.name
+                ),
             ));
         }
         b.bodies[bi].mimic = Some(Mimic {
@@ -1140,7 +1216,10 @@ fn check_mass_matrix(
             None => {
                 if let Err(e) = check_free_flyer(&articulated[i], &composite[i], &el, Some(b.root_line), cx) {
                     if !opts.lenient {
-                        return Err(ModelError { reason: format!("{}{LENIENT_HINT}", e.reason), ..e });
+                        return Err(ModelError {
+                            reason: format!("{}{LENIENT_HINT}", e.reason),
+                            ..e
+                        });
                     }
                     warnings.push(format!("{el}: {}{LENIENT_NOTE}", e.reason));
                 }
@@ -1194,11 +1273,14 @@ fn check_mass_matrix(
                 let own = quad6(&spatial_inertia(&body.inertia), &s);
                 let scale = own + unprojected[i];
                 if d <= SINGULAR_REL * scale {
-                    report(format!(
-                        "singular mass matrix: the joint's motion is not resisted, its subtree can \
+                    report(
+                        format!(
+                            "singular mass matrix: the joint's motion is not resisted, its subtree can \
                          take it through descendant joints alone (articulated inertia {d:.3e} against \
                          {scale:.3e} with those joints locked)"
-                    ), warnings)?;
+                        ),
+                        warnings,
+                    )?;
                 } else {
                     if d <= NEAR_SINGULAR_REL * scale {
                         warnings.push(format!(
@@ -1240,10 +1322,20 @@ fn check_mass_matrix(
     }
     // Near-massless joints, relative to the largest joint of the same kind.
     let is_rev = |i: usize| matches!(b.bodies[i].kind, JointKind::Revolute { .. });
-    let max_rev = diag.iter().filter(|(i, _)| is_rev(*i)).fold(0.0_f64, |s, (_, m)| s.max(*m));
-    let max_pri = diag.iter().filter(|(i, _)| !is_rev(*i)).fold(0.0_f64, |s, (_, m)| s.max(*m));
+    let max_rev = diag
+        .iter()
+        .filter(|(i, _)| is_rev(*i))
+        .fold(0.0_f64, |s, (_, m)| s.max(*m));
+    let max_pri = diag
+        .iter()
+        .filter(|(i, _)| !is_rev(*i))
+        .fold(0.0_f64, |s, (_, m)| s.max(*m));
     for &(i, m) in diag.iter().rev() {
-        let (max, unit) = if is_rev(i) { (max_rev, "kg·m² about its axis") } else { (max_pri, "kg") };
+        let (max, unit) = if is_rev(i) {
+            (max_rev, "kg·m² about its axis")
+        } else {
+            (max_pri, "kg")
+        };
         if m < NEAR_MASSLESS_REL * max {
             warnings.push(format!(
                 "joint \"{}\": near-massless subtree ({m:.3e} {unit}, against {max:.3e} for the heaviest joint of its kind)",
@@ -1286,7 +1378,14 @@ fn check_free_flyer(
         // NaN-safe: a NaN pivot or diagonal fails too.
         let resisted = pivot > SINGULAR_REL * a[k][k] && a[k][k] > 0.0;
         if !resisted {
-            let dir = ["rotation about x", "rotation about y", "rotation about z", "translation along x", "translation along y", "translation along z"];
+            let dir = [
+                "rotation about x",
+                "rotation about y",
+                "rotation about z",
+                "translation along x",
+                "translation along y",
+                "translation along z",
+            ];
             return Err(cx.err(
                 line,
                 el,
@@ -1328,10 +1427,14 @@ mod tests {
     }
 
     fn fixed() -> LoadOptions {
-        LoadOptions { floating_base: false, ..LoadOptions::default() }
+        LoadOptions {
+            floating_base: false,
+            ..LoadOptions::default()
+        }
     }
 
-    const UNIT: &str = r#"<inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>"#;
+    const UNIT: &str =
+        r#"<inertial><mass value="1"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/></inertial>"#;
 
     fn link(name: &str) -> String {
         format!("<link name=\"{name}\">{UNIT}</link>\n")
@@ -1391,8 +1494,20 @@ mod tests {
             link("arm"),
             r#"<link name="tool"><inertial><origin xyz="0.1 0 0" rpy="0 0 1.5707963267948966"/>
                  <mass value="2"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.03"/></inertial></link>"#,
-            joint("shoulder", "revolute", "base", "arm", r#"<origin xyz="0 0 1"/><axis xyz="0 1 0"/>"#),
-            joint("flange", "fixed", "arm", "tool", r#"<origin xyz="0 0 0.5" rpy="1.5707963267948966 0 0"/>"#),
+            joint(
+                "shoulder",
+                "revolute",
+                "base",
+                "arm",
+                r#"<origin xyz="0 0 1"/><axis xyz="0 1 0"/>"#
+            ),
+            joint(
+                "flange",
+                "fixed",
+                "arm",
+                "tool",
+                r#"<origin xyz="0 0 0.5" rpy="1.5707963267948966 0 0"/>"#
+            ),
         ));
         let m = parse_ok(&xml, &LoadOptions::default());
         assert_eq!(m.nbodies(), 2);
@@ -1445,7 +1560,8 @@ mod tests {
             link("s1"),
             link("s2"),
             joint("j", "revolute", "base", "a", ""),
-            joint("f1", "fixed", "a", "s1", r#"<origin xyz="1 0 0"/>"#) + &joint("f2", "fixed", "s1", "s2", r#"<origin xyz="0 2 0"/>"#),
+            joint("f1", "fixed", "a", "s1", r#"<origin xyz="1 0 0"/>"#)
+                + &joint("f2", "fixed", "s1", "s2", r#"<origin xyz="0 2 0"/>"#),
         ));
         let m = parse_ok(&xml, &LoadOptions::default());
         let f: Vec<(&str, Option<usize>, FrameKind)> =
@@ -1468,7 +1584,10 @@ mod tests {
         assert_eq!(m.frames[7].placement.trans, [1.0, 2.0, 0.0]);
         assert_eq!(m.frames[3].placement, Pose::IDENTITY);
         // A movable joint after a fixed chain is placed through it.
-        let xml2 = xml.replace("</robot>", &(link("tip") + &joint("k", "prismatic", "s2", "tip", r#"<origin xyz="0 0 3"/>"#) + "</robot>"));
+        let xml2 = xml.replace(
+            "</robot>",
+            &(link("tip") + &joint("k", "prismatic", "s2", "tip", r#"<origin xyz="0 0 3"/>"#) + "</robot>"),
+        );
         let m2 = parse_ok(&xml2, &LoadOptions::default());
         let k = &m2.bodies[2];
         assert_eq!((k.joint_name.as_str(), k.parent), ("k", Some(1)));
@@ -1483,7 +1602,13 @@ mod tests {
             "{}{}{}",
             link("base"),
             link("a"),
-            joint("j", "revolute", "base", "a", &format!(r#"<origin xyz="1 2 3" rpy="{r} {p} {y}"/><axis xyz="0 0 2"/>"#)),
+            joint(
+                "j",
+                "revolute",
+                "base",
+                "a",
+                &format!(r#"<origin xyz="1 2 3" rpy="{r} {p} {y}"/><axis xyz="0 0 2"/>"#)
+            ),
         ));
         let m = parse_ok(&xml, &fixed());
         let b = &m.bodies[0];
@@ -1498,7 +1623,13 @@ mod tests {
             }
         }
         assert_eq!(b.placement.trans, [1.0, 2.0, 3.0]);
-        assert_eq!(b.kind, JointKind::Revolute { axis: [0.0, 0.0, 1.0], continuous: false });
+        assert_eq!(
+            b.kind,
+            JointKind::Revolute {
+                axis: [0.0, 0.0, 1.0],
+                continuous: false
+            }
+        );
         assert_eq!(b.parent, None);
     }
 
@@ -1510,18 +1641,58 @@ mod tests {
             link("a"),
             link("b"),
             link("c"),
-            joint("wheel", "continuous", "base", "a", r#"<limit effort="5" velocity="10"/>"#),
-            joint("knee", "revolute", "base", "b", r#"<limit lower="-1" upper="2" effort="3" velocity="4"/>"#),
+            joint(
+                "wheel",
+                "continuous",
+                "base",
+                "a",
+                r#"<limit effort="5" velocity="10"/>"#
+            ),
+            joint(
+                "knee",
+                "revolute",
+                "base",
+                "b",
+                r#"<limit lower="-1" upper="2" effort="3" velocity="4"/>"#
+            ),
             joint("nolimit", "revolute", "base", "c", ""),
         ));
         let m = parse_ok(&xml, &fixed());
         let get = |n: &str| m.bodies.iter().find(|b| b.joint_name == n).map(|b| (b.kind, b.limits));
         let (kind, lim) = get("wheel").unwrap_or((JointKind::FreeFlyer, Limits::default()));
-        assert_eq!(kind, JointKind::Revolute { axis: [1.0, 0.0, 0.0], continuous: true });
-        assert_eq!(lim, Limits { lower: None, upper: None, velocity: Some(10.0), effort: Some(5.0) });
+        assert_eq!(
+            kind,
+            JointKind::Revolute {
+                axis: [1.0, 0.0, 0.0],
+                continuous: true
+            }
+        );
+        assert_eq!(
+            lim,
+            Limits {
+                lower: None,
+                upper: None,
+                velocity: Some(10.0),
+                effort: Some(5.0)
+            }
+        );
         let (_, lim) = get("knee").unwrap_or((JointKind::FreeFlyer, Limits::default()));
-        assert_eq!(lim, Limits { lower: Some(-1.0), upper: Some(2.0), velocity: Some(4.0), effort: Some(3.0) });
-        let (_, lim) = get("nolimit").unwrap_or((JointKind::FreeFlyer, Limits { lower: Some(9.0), ..Limits::default() }));
+        assert_eq!(
+            lim,
+            Limits {
+                lower: Some(-1.0),
+                upper: Some(2.0),
+                velocity: Some(4.0),
+                effort: Some(3.0)
+            }
+        );
+        let (_, lim) = get("nolimit").unwrap_or((
+            JointKind::FreeFlyer,
+            Limits {
+                lower: Some(9.0),
+                ..Limits::default()
+            },
+        ));
         assert_eq!(lim, Limits::default());
         assert_eq!((m.nq, m.nv), (3, 3)); // continuous: one angle
     }
@@ -1535,8 +1706,20 @@ mod tests {
             link("right"),
             joint("wrist", "revolute", "base", "palm", r#"<axis xyz="0 0 1"/>"#),
             // The mimic comes before its master in DFS order ("a_" < "b_").
-            joint("a_right", "prismatic", "palm", "right", r#"<origin xyz="0 -0.1 0"/><axis xyz="0 1 0"/><mimic joint="b_left" multiplier="-1" offset="0.01"/>"#),
-            joint("b_left", "prismatic", "palm", "left", r#"<origin xyz="0 0.1 0"/><axis xyz="0 1 0"/>"#),
+            joint(
+                "a_right",
+                "prismatic",
+                "palm",
+                "right",
+                r#"<origin xyz="0 -0.1 0"/><axis xyz="0 1 0"/><mimic joint="b_left" multiplier="-1" offset="0.01"/>"#
+            ),
+            joint(
+                "b_left",
+                "prismatic",
+                "palm",
+                "left",
+                r#"<origin xyz="0 0.1 0"/><axis xyz="0 1 0"/>"#
+            ),
         ))
     }
 
@@ -1551,25 +1734,50 @@ mod tests {
 
     #[test]
     fn mimic_coupled_shares_master_coordinates() {
-        let opts = LoadOptions { couple_mimic: true, ..LoadOptions::default() };
+        let opts = LoadOptions {
+            couple_mimic: true,
+            ..LoadOptions::default()
+        };
         let m = parse_ok(&gripper(), &opts);
         assert_eq!((m.nq, m.nv), (9, 8));
         let names: Vec<&str> = m.bodies.iter().map(|b| b.joint_name.as_str()).collect();
         assert_eq!(names, ["root_joint", "wrist", "a_right", "b_left"]);
-        assert_eq!(m.bodies[2].mimic, Some(Mimic { master: 3, multiplier: -1.0, offset: 0.01 }));
+        assert_eq!(
+            m.bodies[2].mimic,
+            Some(Mimic {
+                master: 3,
+                multiplier: -1.0,
+                offset: 0.01
+            })
+        );
         assert_eq!((m.bodies[3].idx_q, m.bodies[3].idx_v), (8, 7));
         assert_eq!((m.bodies[2].idx_q, m.bodies[2].idx_v), (8, 7));
         assert_eq!((m.bodies[1].idx_q, m.bodies[1].idx_v), (7, 6));
         // Default multiplier and offset.
         let xml = gripper().replace(r#" multiplier="-1" offset="0.01""#, "");
         let m = parse_ok(&xml, &opts);
-        assert_eq!(m.bodies[2].mimic, Some(Mimic { master: 3, multiplier: 1.0, offset: 0.0 }));
+        assert_eq!(
+            m.bodies[2].mimic,
+            Some(Mimic {
+                master: 3,
+                multiplier: 1.0,
+                offset: 0.0
+            })
+        );
     }
 
     #[test]
     fn mimic_chain_is_rejected_when_coupled() {
-        let xml = gripper().replace("</robot>", &(link("extra") + &joint("c_extra", "revolute", "palm", "extra", r#"<mimic joint="a_right"/>"#) + "</robot>"));
-        let opts = LoadOptions { couple_mimic: true, ..LoadOptions::default() };
+        let xml = gripper().replace(
+            "</robot>",
+            &(link("extra")
+                + &joint("c_extra", "revolute", "palm", "extra", r#"<mimic joint="a_right"/>"#)
+                + "</robot>"),
+        );
+        let opts = LoadOptions {
+            couple_mimic: true,
+            ..LoadOptions::default()
+        };
         let e = parse_err(&xml, &opts);
         assert!(e.reason.contains("itself a mimic"), "{e}");
         // Uncoupled it is just another DoF.
@@ -1584,7 +1792,13 @@ mod tests {
             link("pedestal"),
             link("arm"),
             joint("bolt", "fixed", "world", "pedestal", r#"<origin xyz="0 0 1"/>"#),
-            joint("j", "revolute", "pedestal", "arm", r#"<origin xyz="0 0 0.5"/><axis xyz="0 0 1"/>"#),
+            joint(
+                "j",
+                "revolute",
+                "pedestal",
+                "arm",
+                r#"<origin xyz="0 0 0.5"/><axis xyz="0 0 1"/>"#
+            ),
         ));
         let m = parse_ok(&xml, &fixed());
         assert_eq!(m.base, BaseKind::Fixed);
@@ -1595,7 +1809,16 @@ mod tests {
         assert_eq!(b.placement.trans, [0.0, 0.0, 1.5]);
         assert!(close(m.total_mass(), 1.0)); // world and pedestal left out
         let f: Vec<(&str, Option<usize>)> = m.frames.iter().map(|f| (f.name.as_str(), f.body)).collect();
-        assert_eq!(f, [("world", None), ("bolt", None), ("pedestal", None), ("j", Some(0)), ("arm", Some(0))]);
+        assert_eq!(
+            f,
+            [
+                ("world", None),
+                ("bolt", None),
+                ("pedestal", None),
+                ("j", Some(0)),
+                ("arm", Some(0))
+            ]
+        );
         assert_eq!(m.frames[2].placement.trans, [0.0, 0.0, 1.0]);
         // Floating, the same file has a free flyer carrying world + pedestal.
         let m = parse_ok(&xml, &LoadOptions::default());
@@ -1648,7 +1871,13 @@ mod tests {
         ));
         let m = parse_ok(&xml, &LoadOptions::default());
         assert_eq!(m.nv, 8);
-        assert!(m.warnings.iter().any(|w| w.contains("\"j2\"") && w.contains("near-massless")), "{:?}", m.warnings);
+        assert!(
+            m.warnings
+                .iter()
+                .any(|w| w.contains("\"j2\"") && w.contains("near-massless")),
+            "{:?}",
+            m.warnings
+        );
     }
 
     #[test]
@@ -1687,7 +1916,13 @@ mod tests {
             r#"<link name="mid"/>"#,
             link("tip"),
             joint("j1", "revolute", "base", "mid", r#"<axis xyz="0 0 1"/>"#),
-            joint("j2", "continuous", "mid", "tip", r#"<origin xyz="0 0 0.2"/><axis xyz="0 0 1"/>"#),
+            joint(
+                "j2",
+                "continuous",
+                "mid",
+                "tip",
+                r#"<origin xyz="0 0 0.2"/><axis xyz="0 0 1"/>"#
+            ),
         ));
         let e = parse_err(&xml, &LoadOptions::default());
         assert_eq!(e.element, "joint \"j1\"");
@@ -1699,7 +1934,10 @@ mod tests {
         let xml = "<robot name=\"r\">\n<link name=\"a\"/>\n<joint name=\"j\" type=\"revolute\">\n<parent link=\"a\"/><child link=\"zz\"/>\n</joint>\n</robot>";
         let e = parse_err(xml, &LoadOptions::default());
         assert_eq!(e.line, Some(4));
-        assert_eq!(e.to_string(), "test.urdf:4: joint \"j\" <child>: unknown child link \"zz\" (no <link> has that name)");
+        assert_eq!(
+            e.to_string(),
+            "test.urdf:4: joint \"j\" <child>: unknown child link \"zz\" (no <link> has that name)"
+        );
     }
 
     #[test]
@@ -1708,8 +1946,20 @@ mod tests {
         // links pass (no slack involved) but whose stored inertia was made
         // inconsistent: the body is checked on its own numbers.
         let links = vec![
-            LinkData { name: "a".into(), line: 1, inertial_line: None, inertia: BodyInertia::ZERO, defects: InertiaDefects::of(&[[0.0; 3]; 3]) },
-            LinkData { name: "b".into(), line: 2, inertial_line: None, inertia: BodyInertia::ZERO, defects: InertiaDefects::of(&[[0.0; 3]; 3]) },
+            LinkData {
+                name: "a".into(),
+                line: 1,
+                inertial_line: None,
+                inertia: BodyInertia::ZERO,
+                defects: InertiaDefects::of(&[[0.0; 3]; 3]),
+            },
+            LinkData {
+                name: "b".into(),
+                line: 2,
+                inertial_line: None,
+                inertia: BodyInertia::ZERO,
+                defects: InertiaDefects::of(&[[0.0; 3]; 3]),
+            },
         ];
         let body = Body {
             joint_name: "j".into(),
@@ -1717,7 +1967,11 @@ mod tests {
             parent: None,
             placement: Pose::IDENTITY,
             kind: JointKind::FreeFlyer,
-            inertia: BodyInertia { mass: 1.0, h: [0.0; 3], inertia_o: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 3.0]] },
+            inertia: BodyInertia {
+                mass: 1.0,
+                h: [0.0; 3],
+                inertia_o: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 3.0]],
+            },
             idx_q: 0,
             idx_v: 0,
             mimic: None,
@@ -1725,7 +1979,18 @@ mod tests {
         };
         let cx = Cx { file: "t.urdf" };
         let mut w = Vec::new();
-        let e = check_body_inertia(&body, &[0, 1], &links, None, Policy { slack: 0.0, lenient: false }, &cx, &mut w);
+        let e = check_body_inertia(
+            &body,
+            &[0, 1],
+            &links,
+            None,
+            Policy {
+                slack: 0.0,
+                lenient: false,
+            },
+            &cx,
+            &mut w,
+        );
         assert!(e.is_err_and(|e| e.reason.contains("triangle")));
     }
 
@@ -1758,14 +2023,27 @@ mod tests {
     fn coupled_mimic_with_massless_follower_only_warns() {
         // The follower finger is massless: singular on its own (an error when
         // uncoupled) but it moves with its master when coupled.
-        let xml = gripper().replace(r#"<link name="right">"#, r#"<link name="right_unused">"#)
+        let xml = gripper()
+            .replace(r#"<link name="right">"#, r#"<link name="right_unused">"#)
             .replace("</robot>", "<link name=\"right\"/>\n</robot>");
         let xml = xml.replace(&link("right_unused"), "");
         let e = parse_err(&xml, &LoadOptions::default());
         assert_eq!(e.element, "joint \"a_right\"", "{e}");
-        let m = parse_ok(&xml, &LoadOptions { couple_mimic: true, ..LoadOptions::default() });
+        let m = parse_ok(
+            &xml,
+            &LoadOptions {
+                couple_mimic: true,
+                ..LoadOptions::default()
+            },
+        );
         assert_eq!(m.nv, 8);
-        assert!(m.warnings.iter().any(|w| w.contains("\"a_right\"") && w.contains("mimic coupling")), "{:?}", m.warnings);
+        assert!(
+            m.warnings
+                .iter()
+                .any(|w| w.contains("\"a_right\"") && w.contains("mimic coupling")),
+            "{:?}",
+            m.warnings
+        );
     }
 
     #[test]
@@ -1777,9 +2055,19 @@ mod tests {
             link("b"),
             joint("j", "revolute", "base", "a", "") + &joint("f", "fixed", "a", "b", r#"<mimic joint="j"/>"#),
         ));
-        let m = parse_ok(&xml, &LoadOptions { couple_mimic: true, ..LoadOptions::default() });
+        let m = parse_ok(
+            &xml,
+            &LoadOptions {
+                couple_mimic: true,
+                ..LoadOptions::default()
+            },
+        );
         assert_eq!(m.nv, 7);
-        assert!(m.warnings.iter().any(|w| w.contains("joint \"f\" <mimic>: ignored")), "{:?}", m.warnings);
+        assert!(
+            m.warnings.iter().any(|w| w.contains("joint \"f\" <mimic>: ignored")),
+            "{:?}",
+            m.warnings
+        );
     }
 
     #[test]
@@ -1799,7 +2087,10 @@ mod tests {
             Ok(_) => panic!("loaded a missing file"),
             Err(e) => e,
         };
-        assert_eq!((e.file.as_str(), e.element.as_str(), e.line), ("/nonexistent/robot.urdf", "file", None));
+        assert_eq!(
+            (e.file.as_str(), e.element.as_str(), e.line),
+            ("/nonexistent/robot.urdf", "file", None)
+        );
     }
 
     #[test]
@@ -1813,7 +2104,15 @@ mod tests {
             joint("j", "prismatic", "base", "a", r#"<limit upper="0.5"/>"#)
         );
         let m = parse_ok(&xml, &fixed());
-        assert_eq!(m.bodies[0].limits, Limits { lower: None, upper: Some(0.5), velocity: None, effort: None });
+        assert_eq!(
+            m.bodies[0].limits,
+            Limits {
+                lower: None,
+                upper: Some(0.5),
+                velocity: None,
+                effort: None
+            }
+        );
     }
 
     #[test]
@@ -1823,9 +2122,16 @@ mod tests {
             r#"<link name="trunk"><inertial><mass value="60"/><inertia ixx="1.5" ixy="0" ixz="0" iyy="8.5" iyz="0" izz="9.2"/></inertial></link>"#,
             link("leg"),
             r#"<link name="foot"><inertial><mass value="1e-6"/><inertia ixx="1e-6" ixy="1e-6" ixz="1e-6" iyy="1e-6" iyz="1e-6" izz="1e-6"/></inertial></link>"#,
-            joint("knee", "revolute", "trunk", "leg", r#"<axis xyz="0 1 0"/>"#) + &joint("foot_fixed", "fixed", "leg", "foot", r#"<origin xyz="0 0 -0.3"/>"#),
+            joint("knee", "revolute", "trunk", "leg", r#"<axis xyz="0 1 0"/>"#)
+                + &joint("foot_fixed", "fixed", "leg", "foot", r#"<origin xyz="0 0 -0.3"/>"#),
         ));
         let m = parse_ok(&xml, &LoadOptions::default());
-        assert!(m.warnings.iter().any(|w| w.contains("link \"foot\"") && w.contains("triangle")), "{:?}", m.warnings);
+        assert!(
+            m.warnings
+                .iter()
+                .any(|w| w.contains("link \"foot\"") && w.contains("triangle")),
+            "{:?}",
+            m.warnings
+        );
     }
 }

@@ -31,7 +31,11 @@ pub struct ReducedDesign {
 }
 
 /// Designs every `[[reduced]]` controller of `rc`; errors name the entry.
-pub fn design_reduced_set(model: &Model, rc: &ResolvedController, s: &GainSchedule) -> Result<Vec<ReducedDesign>, String> {
+pub fn design_reduced_set(
+    model: &Model,
+    rc: &ResolvedController,
+    s: &GainSchedule,
+) -> Result<Vec<ReducedDesign>, String> {
     rc.reduced
         .par_iter()
         .enumerate()

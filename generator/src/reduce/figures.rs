@@ -118,10 +118,7 @@ fn draw_line(px: &mut [u8], w: usize, h: usize, a: (f64, f64), b: (f64, f64), c:
 /// Renders `poses` (drawn in order, each with its colour) as an RGB image
 /// `(width, height, pixels)`: front view left, side view right, one
 /// common scale.
-pub fn render(
-    model: &Model,
-    poses: &[(&[f64], [u8; 3])],
-) -> Result<(usize, usize, Vec<u8>), ReduceError> {
+pub fn render(model: &Model, poses: &[(&[f64], [u8; 3])]) -> Result<(usize, usize, Vec<u8>), ReduceError> {
     let mut data = Data::<f64>::new(model);
     let mut all = Vec::new();
     for (q, c) in poses {
@@ -142,8 +139,7 @@ pub fn render(
     lo[2] = lo[2].min(0.0);
     hi[2] = hi[2].max(0.0);
     let span = |i: usize| (hi[i] - lo[i]).max(1e-3);
-    let scale = ((PANEL_W as f64 - 2.0 * MARGIN) / span(0).max(span(1)))
-        .min((PANEL_H as f64 - 2.0 * MARGIN) / span(2));
+    let scale = ((PANEL_W as f64 - 2.0 * MARGIN) / span(0).max(span(1))).min((PANEL_H as f64 - 2.0 * MARGIN) / span(2));
     if !scale.is_finite() {
         return Err(ReduceError::Picture("no segments to draw".into()));
     }
@@ -166,14 +162,7 @@ pub fn render(
         // Panel separator.
         if panel == 1 {
             let x = PANEL_W as f64 - 1.0;
-            draw_line(
-                &mut px,
-                w,
-                h,
-                (x, 0.0),
-                (x, h as f64 - 1.0),
-                [230, 230, 230],
-            );
+            draw_line(&mut px, w, h, (x, 0.0), (x, h as f64 - 1.0), [230, 230, 230]);
         }
         for (segs, c) in &all {
             for (a, b) in segs {
@@ -217,13 +206,11 @@ pub fn write_mode_pngs(
     count: usize,
     alpha: f64,
 ) -> Result<Vec<PathBuf>, ReduceError> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| ReduceError::Picture(format!("{}: {e}", dir.display())))?;
+    std::fs::create_dir_all(dir).map_err(|e| ReduceError::Picture(format!("{}: {e}", dir.display())))?;
     let mut out = Vec::new();
     for i in 0..count.min(red.k) {
         let path = dir.join(format!("mode_{}.png", i + 1));
-        let f = std::fs::File::create(&path)
-            .map_err(|e| ReduceError::Picture(format!("{}: {e}", path.display())))?;
+        let f = std::fs::File::create(&path).map_err(|e| ReduceError::Picture(format!("{}: {e}", path.display())))?;
         write_mode_png(std::io::BufWriter::new(f), model, red, contacts, i, alpha)?;
         out.push(path);
     }
@@ -251,10 +238,7 @@ mod tests {
             let mut reader = dec.read_info().unwrap();
             let mut img = vec![0; reader.output_buffer_size()];
             let info = reader.next_frame(&mut img).unwrap();
-            assert_eq!(
-                (info.width as usize, info.height as usize),
-                (2 * PANEL_W, PANEL_H)
-            );
+            assert_eq!((info.width as usize, info.height as usize), (2 * PANEL_W, PANEL_H));
             let count = |c: [u8; 3]| img.chunks(3).filter(|x| *x == c).count();
             let (r, b) = (count(RED), count(BLUE));
             println!("mode {}: {r} red, {b} blue pixels", i + 1);

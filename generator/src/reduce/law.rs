@@ -8,10 +8,13 @@ use super::reduced_lqr::ReducedController;
 use crate::control::law::layout;
 use crate::model::Model;
 use nalgebra::DMatrix;
-use tauforge_runtime::control::{Coord, ReducedGains, Real, Status, TickError};
+use tauforge_runtime::control::{Coord, Real, ReducedGains, Status, TickError};
 
 fn rows<T: Real>(m: &DMatrix<f64>) -> Vec<T> {
-    (0..m.nrows()).flat_map(|i| (0..m.ncols()).map(move |j| (i, j))).map(|(i, j)| T::from_f64(m[(i, j)])).collect()
+    (0..m.nrows())
+        .flat_map(|i| (0..m.ncols()).map(move |j| (i, j)))
+        .map(|(i, j)| T::from_f64(m[(i, j)]))
+        .collect()
 }
 
 /// Owned constants of one reduced controller in `T`.
@@ -107,7 +110,11 @@ mod tests {
         let (model, q0, contacts, tau0, lin) = setup();
         let _ = contacts.len();
         for joint_pd in [None, Some(crate::reduce::reduced_lqr::DEFAULT_JOINT_PD)] {
-            let opts = ReducedLqrOptions { k: 5, joint_pd, ..Default::default() };
+            let opts = ReducedLqrOptions {
+                k: 5,
+                joint_pd,
+                ..Default::default()
+            };
             let c = design_reduced_from(&model, &q0, &contacts, &tau0, &lin, &opts).unwrap();
             let e = EngineReduced::<f64>::new(&model, &c, joint_pd, &vec![0.0; model.nv - 6]);
             let mut q = q0.clone();
@@ -122,7 +129,11 @@ mod tests {
             assert!(err <= 1e-9 * want.amax().max(1.0), "{joint_pd:?}: {err}");
             // Without the joint term the factored tick is far cheaper than K·x.
             if joint_pd.is_none() {
-                assert!(e.gains().ops_per_tick() < (model.nv - 6) * 2 * model.nv / 2, "{}", e.gains().ops_per_tick());
+                assert!(
+                    e.gains().ops_per_tick() < (model.nv - 6) * 2 * model.nv / 2,
+                    "{}",
+                    e.gains().ops_per_tick()
+                );
             }
         }
     }

@@ -51,7 +51,9 @@ pub enum ReduceError {
     },
     /// The numerical rank of `Φ₀` by the threshold disagrees with
     /// `NV − rank(J_c)`.
-    #[error("rank of Φ₀ is ambiguous: {by_threshold} singular values above the threshold, but NV − rank(J_c) = {expected}")]
+    #[error(
+        "rank of Φ₀ is ambiguous: {by_threshold} singular values above the threshold, but NV − rank(J_c) = {expected}"
+    )]
     AmbiguousRank {
         /// Count above the threshold.
         by_threshold: usize,
@@ -83,7 +85,9 @@ pub enum ReduceError {
         sigma_min: f64,
     },
     /// The contact-holding projection of a sample pose did not converge.
-    #[error("sample pose {pose}: contact projection did not converge (residual {residual:e} after {iterations} iterations)")]
+    #[error(
+        "sample pose {pose}: contact projection did not converge (residual {residual:e} after {iterations} iterations)"
+    )]
     ContactProjection {
         /// Index of the sample.
         pose: usize,
@@ -122,9 +126,7 @@ pub(crate) fn check_finite(what: &'static str, x: &[f64]) -> Result<(), ReduceEr
     if x.iter().all(|v| v.is_finite()) {
         Ok(())
     } else {
-        Err(ReduceError::InvalidArgument(format!(
-            "{what} has a non-finite entry"
-        )))
+        Err(ReduceError::InvalidArgument(format!("{what} has a non-finite entry")))
     }
 }
 

@@ -134,7 +134,10 @@ impl QpContact {
     /// towards their centroid along x and y.
     pub fn new(contact: Contact, corners: &[[f64; 3]], margin: f64) -> Result<Self, ReduceError> {
         match contact {
-            Contact::Point3D { .. } => Ok(QpContact { contact, points: vec![[0.0; 3]] }),
+            Contact::Point3D { .. } => Ok(QpContact {
+                contact,
+                points: vec![[0.0; 3]],
+            }),
             Contact::Flat6D { frame } => {
                 if corners.len() < 3 {
                     return Err(ReduceError::InvalidArgument(format!(
@@ -242,7 +245,11 @@ impl QpTorqueMap {
     ) -> Result<Self, ReduceError> {
         check_len("effort limits", effort_limit, controller.reduction.nu)?;
         if controller.reduction.nv != model.nv {
-            return Err(ReduceError::Length { what: "controller NV", expected: model.nv, got: controller.reduction.nv });
+            return Err(ReduceError::Length {
+                what: "controller NV",
+                expected: model.nv,
+                got: controller.reduction.nv,
+            });
         }
         for (what, w) in [
             ("input_weight", opts.input_weight),
@@ -254,16 +261,28 @@ impl QpTorqueMap {
             ("mu", opts.mu),
         ] {
             if !(w >= 0.0 && w.is_finite()) {
-                return Err(ReduceError::InvalidArgument(format!("QP option {what} = {w} must be non-negative and finite")));
+                return Err(ReduceError::InvalidArgument(format!(
+                    "QP option {what} = {w} must be non-negative and finite"
+                )));
             }
         }
         if !(opts.input_weight > 0.0 && opts.mu > 0.0) {
-            return Err(ReduceError::InvalidArgument("QP options input_weight and mu must be positive".into()));
+            return Err(ReduceError::InvalidArgument(
+                "QP options input_weight and mu must be positive".into(),
+            ));
         }
         if contacts.is_empty() {
-            return Err(ReduceError::InvalidArgument("the QP torque map needs at least one contact".into()));
+            return Err(ReduceError::InvalidArgument(
+                "the QP torque map needs at least one contact".into(),
+            ));
         }
-        Ok(QpTorqueMap { controller, contacts, effort_limit: effort_limit.to_vec(), opts, data: Data::new(model) })
+        Ok(QpTorqueMap {
+            controller,
+            contacts,
+            effort_limit: effort_limit.to_vec(),
+            opts,
+            data: Data::new(model),
+        })
     }
 
     /// Number of force variables `3·n_c`.
@@ -276,7 +295,11 @@ impl QpTorqueMap {
         let (nv, nu) = (self.controller.reduction.nv, self.controller.reduction.nu);
         let m: usize = self.contacts.iter().map(|c| c.contact.dim()).sum();
         let limited = self.effort_limit.iter().filter(|&&l| l > 0.0).count();
-        let ground = if self.opts.ground_constraints { 5 * self.nf() / 3 } else { 0 };
+        let ground = if self.opts.ground_constraints {
+            5 * self.nf() / 3
+        } else {
+            0
+        };
         (nv + nu + self.nf(), nv + m, ground + 2 * limited)
     }
 
@@ -320,7 +343,11 @@ impl QpTorqueMap {
                         for a in 0..3 {
                             // Rᵀe_a: world axis a in sole axes.
                             let e = [pl.rot[a][0], pl.rot[a][1], pl.rot[a][2]];
-                            let m = [p[1] * e[2] - p[2] * e[1], p[2] * e[0] - p[0] * e[2], p[0] * e[1] - p[1] * e[0]];
+                            let m = [
+                                p[1] * e[2] - p[2] * e[1],
+                                p[2] * e[0] - p[0] * e[2],
+                                p[0] * e[1] - p[1] * e[0],
+                            ];
                             for b in 0..3 {
                                 g[(r0 + b, f0 + a)] = e[b];
                                 g[(r0 + 3 + b, f0 + a)] = m[b];
@@ -345,7 +372,8 @@ impl QpTorqueMap {
         let mut cv = DVector::zeros(n);
         let btb = bu.transpose() * bu * (2.0 * o.input_weight);
         p.view_mut((it, it), (nu, nu)).copy_from(&btb);
-        cv.rows_mut(it, nu).copy_from(&(bu.transpose() * u * (-2.0 * o.input_weight)));
+        cv.rows_mut(it, nu)
+            .copy_from(&(bu.transpose() * u * (-2.0 * o.input_weight)));
         let dq = red.delta(q)?;
         for j in 0..nu {
             let des = -o.joint_kp * dq[6 + j] - o.joint_kd * v[6 + j];
@@ -400,10 +428,19 @@ impl QpTorqueMap {
         }
         for (what, m) in [("M", &mm), ("J_c", &jc)] {
             if m.iter().any(|x| !x.is_finite()) {
-                return Err(ReduceError::InvalidArgument(format!("QP: non-finite {what} at this state")));
+                return Err(ReduceError::InvalidArgument(format!(
+                    "QP: non-finite {what} at this state"
+                )));
             }
         }
-        Ok(QpProblem { p, c: cv, a_eq, b_eq, a_in, b_in })
+        Ok(QpProblem {
+            p,
+            c: cv,
+            a_eq,
+            b_eq,
+            a_in,
+            b_in,
+        })
     }
 
     /// Solves the QP at `(q, v)` for the reduced input `u`.
@@ -419,7 +456,11 @@ impl QpTorqueMap {
         let a = csc(&a_all, false);
         let b: Vec<f64> = pr.b_eq.iter().chain(pr.b_in.iter()).copied().collect();
         let cones = [SupportedConeT::ZeroConeT(neq), SupportedConeT::NonnegativeConeT(nin)];
-        let settings = DefaultSettings { verbose: false, max_iter: self.opts.max_iter, ..DefaultSettings::default() };
+        let settings = DefaultSettings {
+            verbose: false,
+            max_iter: self.opts.max_iter,
+            ..DefaultSettings::default()
+        };
         let t_setup = std::time::Instant::now();
         let mut solver = DefaultSolver::new(&p, pr.c.as_slice(), &a, &b, &cones, settings)
             .map_err(|e| ReduceError::InvalidArgument(format!("QP setup: {e}")))?;
@@ -584,8 +625,17 @@ mod tests {
         let d = c.reduced.iter().find(|r| r.name == name).unwrap();
         let e = c.schedule.entries.iter().find(|e| e.pose == d.pose).unwrap();
         let idx = &c.resolved.sets[e.set].1;
-        let contacts =
-            idx.iter().map(|&i| QpContact::new(c.resolved.contacts[i].contact, &c.resolved.contacts[i].corners, opts.cop_margin).unwrap()).collect();
+        let contacts = idx
+            .iter()
+            .map(|&i| {
+                QpContact::new(
+                    c.resolved.contacts[i].contact,
+                    &c.resolved.contacts[i].corners,
+                    opts.cop_margin,
+                )
+                .unwrap()
+            })
+            .collect();
         let m = QpTorqueMap::new(model, d.controller.clone(), contacts, &c.schedule.effort_limit, opts).unwrap();
         (model, m, e.q0.clone())
     }
@@ -609,8 +659,17 @@ mod tests {
     fn near(model: &Model, q0: &[f64], s: f64) -> (Vec<f64>, Vec<f64>) {
         let dth = DVector::from_fn(model.nv, |i, _| if i < 6 { 0.0 } else { s * ((i as f64) * 0.7).sin() });
         let mut q = vec![0.0; model.nq];
-        tauforge_runtime::control::integrate_chart(&tauforge_runtime_layout(model), q0, dth.as_slice(), &mut q).unwrap();
-        let v: Vec<f64> = (0..model.nv).map(|i| if i < 6 { 0.0 } else { 10.0 * s * ((i as f64) * 1.3).cos() }).collect();
+        tauforge_runtime::control::integrate_chart(&tauforge_runtime_layout(model), q0, dth.as_slice(), &mut q)
+            .unwrap();
+        let v: Vec<f64> = (0..model.nv)
+            .map(|i| {
+                if i < 6 {
+                    0.0
+                } else {
+                    10.0 * s * ((i as f64) * 1.3).cos()
+                }
+            })
+            .collect();
         (q, v)
     }
 
@@ -620,7 +679,10 @@ mod tests {
 
     /// Residuals of the dynamics, contact and friction rows of `s`.
     fn check(pr: &QpProblem, s: &QpSolution, mu: f64) -> (f64, f64) {
-        let x = DVector::from_iterator(pr.c.len(), s.accel.iter().chain(s.dtau.iter()).chain(s.forces.iter()).copied());
+        let x = DVector::from_iterator(
+            pr.c.len(),
+            s.accel.iter().chain(s.dtau.iter()).chain(s.forces.iter()).copied(),
+        );
         let eq = (&pr.a_eq * &x - &pr.b_eq).amax() / pr.b_eq.amax().max(1.0);
         let mut worst: f64 = 0.0;
         for f in s.forces.as_slice().chunks(3) {
@@ -645,8 +707,14 @@ mod tests {
         let pr = m.problem(model, &q, &v, &u).unwrap();
         let s = m.solve(model, &q, &v, &u).unwrap();
         let nnz = |x: &DMatrix<f64>| x.iter().filter(|v| **v != 0.0).count();
-        let p_upper = (0..pr.p.ncols()).map(|j| (0..=j).filter(|&i| pr.p[(i, j)] != 0.0).count()).sum::<usize>();
-        println!("nonzeros: P upper {p_upper}, A_eq {}, A_in {}", nnz(&pr.a_eq), nnz(&pr.a_in));
+        let p_upper = (0..pr.p.ncols())
+            .map(|j| (0..=j).filter(|&i| pr.p[(i, j)] != 0.0).count())
+            .sum::<usize>();
+        println!(
+            "nonzeros: P upper {p_upper}, A_eq {}, A_in {}",
+            nnz(&pr.a_eq),
+            nnz(&pr.a_in)
+        );
         let (eq, fr) = check(&pr, &s, m.opts.mu);
         println!(
             "small u = {:.4?}: status {:?}, {} iterations, equality residual {eq:.2e}, friction {fr:.2e}, \
@@ -672,14 +740,22 @@ mod tests {
         assert!(rel < 1e-3, "QP vs KKT Δτ: {rel:e}");
         // ... and reproduces u: ŪᵀSᵀΔτ = u up to O(1/w_u).
         assert!(u.norm() > 1.0, "the test state asks for nothing: {u}");
-        assert!(s.mapping_error < 1e-3 * u.norm(), "{} vs |u| {}", s.mapping_error, u.norm());
+        assert!(
+            s.mapping_error < 1e-3 * u.norm(),
+            "{} vs |u| {}",
+            s.mapping_error,
+            u.norm()
+        );
         // The CoP of each sole lies inside its (shrunk) corners.
         let fz: Vec<f64> = s.forces.as_slice().chunks(3).map(|f| f[2]).collect();
         let total: f64 = fz.iter().sum();
         let mut d = Data::<f64>::new(model);
         crate::engine::com::center_of_mass(model, &mut d, &q);
         let weight = 9.81 * d.mass;
-        assert!((total / weight - 1.0).abs() < 0.2, "normal load {total} N vs weight {weight} N");
+        assert!(
+            (total / weight - 1.0).abs() < 0.2,
+            "normal load {total} N vs weight {weight} N"
+        );
 
         // A large fore–aft push on mode 1: the unconstrained optimum would
         // tip the soles (a negative corner load); the QP keeps every
@@ -706,15 +782,33 @@ mod tests {
         assert!(eq < 1e-7, "dynamics/contact residual {eq:e}");
         assert!(fr < 1e-6, "friction/unilateral violation {fr:e}");
         assert!(s.min_slack < 1e-3, "no constraint active: {}", s.min_slack);
-        assert!(s.mapping_error > 1e-2 * big.norm(), "u reproduced although the soles would tip");
+        assert!(
+            s.mapping_error > 1e-2 * big.norm(),
+            "u reproduced although the soles would tip"
+        );
         // Bad input.
         assert!(m.solve(model, &q0[1..], &vec![0.0; nv], &big).is_err());
         assert!(m.solve(model, &q0, &vec![0.0; nv], &DVector::zeros(2)).is_err());
         assert!(QpContact::new(Contact::Flat6D { frame: 0 }, &[[0.0; 3]; 2], 0.0).is_err());
-        assert!(QpContact::new(Contact::Flat6D { frame: 0 }, &[[0.01, 0.01, 0.0], [-0.01, 0.01, 0.0], [0.0, -0.01, 0.0]], 0.02).is_err());
-        let bad = QpOptions { mu: -1.0, ..QpOptions::default() };
+        assert!(QpContact::new(
+            Contact::Flat6D { frame: 0 },
+            &[[0.01, 0.01, 0.0], [-0.01, 0.01, 0.0], [0.0, -0.01, 0.0]],
+            0.02
+        )
+        .is_err());
+        let bad = QpOptions {
+            mu: -1.0,
+            ..QpOptions::default()
+        };
         let (_, c) = setup();
-        assert!(QpTorqueMap::new(model, c.reduced[0].controller.clone(), m.contacts.clone(), &c.schedule.effort_limit, bad).is_err());
+        assert!(QpTorqueMap::new(
+            model,
+            c.reduced[0].controller.clone(),
+            m.contacts.clone(),
+            &c.schedule.effort_limit,
+            bad
+        )
+        .is_err());
     }
 
     #[test]
@@ -729,11 +823,19 @@ mod tests {
             crate::sim::controllers::SimPolicy::ReducedQp(p) => p.stats(),
             _ => unreachable!(),
         };
-        println!("k5-qp unpushed, 0.5 s settle + 2 s: worst CoM error {:.3} mm, final ‖θ̇‖∞ {rate:.4} rad/s; {stats}", worst * 1e3);
+        println!(
+            "k5-qp unpushed, 0.5 s settle + 2 s: worst CoM error {:.3} mm, final ‖θ̇‖∞ {rate:.4} rad/s; {stats}",
+            worst * 1e3
+        );
         assert!(worst < 5e-3, "CoM drifted {:.2} mm", worst * 1e3);
         assert!(rate < 0.05, "joints still moving: ‖θ̇‖∞ = {rate}");
-        let r = b.run(crate::sim::scenario::scenario("push-back").unwrap(), 0.0).unwrap();
-        assert!(!matches!(r.outcome, crate::sim::scenario::Outcome::Fall { .. }), "{r:?}");
+        let r = b
+            .run(crate::sim::scenario::scenario("push-back").unwrap(), 0.0)
+            .unwrap();
+        assert!(
+            !matches!(r.outcome, crate::sim::scenario::Outcome::Fall { .. }),
+            "{r:?}"
+        );
     }
 
     /// What the ground rows contribute: the largest rejected `push-back`
@@ -749,15 +851,22 @@ mod tests {
         let s = scenario("push-back").unwrap();
         for ground in [true, false] {
             let mut pol = policy(model, c, "k5-qp", &e.pose).unwrap();
-            let SimPolicy::ReducedQp(p) = &mut pol else { panic!("not a QP policy") };
+            let SimPolicy::ReducedQp(p) = &mut pol else {
+                panic!("not a QP policy")
+            };
             p.map.opts.ground_constraints = ground;
             let b = Bench::new(model, &e.q0, feet_of(c, e.set).unwrap(), SimOptions::default(), pol).unwrap();
             let at = b.run(s, s.force).unwrap();
             let (f, runs) = b.max_rejected_force(s, 1.0).unwrap();
-            let SimPolicy::ReducedQp(p) = &b.policy else { panic!("not a QP policy") };
+            let SimPolicy::ReducedQp(p) = &b.policy else {
+                panic!("not a QP policy")
+            };
             println!(
                 "k5-qp, ground rows {ground}: at 200 N {}; largest rejected {f:.0} N = {:.1} N·s ({runs} runs); {}",
-                match &at.outcome { Outcome::Recovered => "recovers".to_string(), o => format!("{o:?}") },
+                match &at.outcome {
+                    Outcome::Recovered => "recovers".to_string(),
+                    o => format!("{o:?}"),
+                },
                 f * s.duration,
                 p.stats()
             );

@@ -95,7 +95,9 @@ pub fn joint_inertia(model: &Model, q0: &[f64]) -> Result<DVector<f64>, ReduceEr
     for j in 0..nu {
         let d = minv[(6 + j, 6 + j)];
         if !(d > 0.0 && d.is_finite()) {
-            return Err(ReduceError::InvalidArgument(format!("(M⁻¹) of joint {j} is {d:e}: no effective inertia")));
+            return Err(ReduceError::InvalidArgument(format!(
+                "(M⁻¹) of joint {j} is {d:e}: no effective inertia"
+            )));
         }
         out[j] = 1.0 / d;
     }
@@ -165,11 +167,7 @@ pub struct TorqueMap {
 
 impl TorqueMap {
     /// `Δτ = T·u + N·Δτ_d` (`tau_desired` `None` for `Δτ_d = 0`).
-    pub fn torque(
-        &self,
-        u: &DVector<f64>,
-        tau_desired: Option<&DVector<f64>>,
-    ) -> Result<DVector<f64>, ReduceError> {
+    pub fn torque(&self, u: &DVector<f64>, tau_desired: Option<&DVector<f64>>) -> Result<DVector<f64>, ReduceError> {
         if u.len() != self.t.ncols() {
             return Err(ReduceError::Length {
                 what: "u",
@@ -202,9 +200,7 @@ pub fn torque_map(red: &Reduction, weight: &[f64]) -> Result<TorqueMap, ReduceEr
     } else {
         check_len("torque weight", weight, nu)?;
         if !weight.iter().all(|&x| x > 0.0) {
-            return Err(ReduceError::InvalidArgument(
-                "torque weights must be positive".into(),
-            ));
+            return Err(ReduceError::InvalidArgument("torque weights must be positive".into()));
         }
         DVector::from_column_slice(weight)
     };
@@ -309,8 +305,7 @@ impl ReducedController {
         let dq = self.reduction.delta(q)?;
         let mut x = DVector::zeros(2 * self.reduction.nv);
         x.rows_mut(0, self.reduction.nv).copy_from(&dq);
-        x.rows_mut(self.reduction.nv, self.reduction.nv)
-            .copy_from_slice(v);
+        x.rows_mut(self.reduction.nv, self.reduction.nv).copy_from_slice(v);
         Ok(&self.tau0 - &self.k_full * x)
     }
 
@@ -399,10 +394,8 @@ pub fn design_reduced_from(
     let nv = red.nv;
     let nu = red.nu;
     let mut e = DMatrix::zeros(2 * k, 2 * nv);
-    e.view_mut((0, 0), (k, nv))
-        .copy_from(&red.u_bar.transpose());
-    e.view_mut((k, nv), (k, nv))
-        .copy_from(&red.u_bar.transpose());
+    e.view_mut((0, 0), (k, nv)).copy_from(&red.u_bar.transpose());
+    e.view_mut((k, nv), (k, nv)).copy_from(&red.u_bar.transpose());
     let mut k_full = &tm.t * &k_hat * e;
     let inertia = joint_inertia(model, q0)?;
     let null_scaled = &tm.null * DMatrix::from_diagonal(&inertia);
@@ -465,15 +458,11 @@ mod tests {
             };
             let cp = design_reduced_from(&model, &q0, &contacts, &tau0, &lin, &pure).unwrap();
             let rho_pure = cp.full_spectral_radius(real, dt).unwrap();
-            println!(
-                "k = {k}: pure reduced controller (no joint term) on the full model: ρ = {rho_pure:.6}"
-            );
+            println!("k = {k}: pure reduced controller (no joint term) on the full model: ρ = {rho_pure:.6}");
             // Without the joint term the map is T·K̂·Ē exactly.
             let mut e = DMatrix::zeros(2 * k, 2 * nv);
-            e.view_mut((0, 0), (k, nv))
-                .copy_from(&cp.reduction.u_bar.transpose());
-            e.view_mut((k, nv), (k, nv))
-                .copy_from(&cp.reduction.u_bar.transpose());
+            e.view_mut((0, 0), (k, nv)).copy_from(&cp.reduction.u_bar.transpose());
+            e.view_mut((k, nv), (k, nv)).copy_from(&cp.reduction.u_bar.transpose());
             assert!((&cp.k_full - &cp.torque_map.t * &cp.k_hat * e).amax() < 1e-9);
             println!(
                 "k = {k}: KE share {:.4}, Ĝ residual {:.2e}, reduced ρ {:?}, max Re λ {:.3e}, \
@@ -500,13 +489,7 @@ mod tests {
             // The controller equals the documented formula.
             let mut q = vec![0.0; model.nq];
             let dth = pseudo_random(nv, 3) * 1e-3;
-            tauforge_runtime::control::integrate_chart(
-                &c.reduction.layout,
-                &q0,
-                dth.as_slice(),
-                &mut q,
-            )
-            .unwrap();
+            tauforge_runtime::control::integrate_chart(&c.reduction.layout, &q0, dth.as_slice(), &mut q).unwrap();
             let v = pseudo_random(nv, 4) * 1e-2;
             let (qr, vr) = c.reduction.state(&q, v.as_slice()).unwrap();
             let mut xr = DVector::zeros(2 * k);
@@ -528,9 +511,16 @@ mod tests {
         // printed, so the default's margin can be read off.
         for k in [2, 5] {
             for (w, z) in [(30.0, 1.0), (50.0, 1.0), (100.0, 0.7), (100.0, 1.0), (200.0, 1.0)] {
-                let opts = ReducedLqrOptions { k, joint_pd: Some((w * w, 2.0 * z * w)), ..Default::default() };
+                let opts = ReducedLqrOptions {
+                    k,
+                    joint_pd: Some((w * w, 2.0 * z * w)),
+                    ..Default::default()
+                };
                 let c = design_reduced_from(&model, &q0, &contacts, &tau0, &lin, &opts).unwrap();
-                println!("scan k = {k}, ω = {w}, ζ = {z}: ρ = {:.6}", c.full_spectral_radius(real, dt).unwrap());
+                println!(
+                    "scan k = {k}, ω = {w}, ζ = {z}: ρ = {:.6}",
+                    c.full_spectral_radius(real, dt).unwrap()
+                );
             }
         }
         // A non-uniform weight W: still Bᵤ·T = I, and T·u is the W-weighted

@@ -86,12 +86,7 @@ pub struct Reduction {
 /// `≈ 1e-5·σ_max` for humanoid38). The count must equal
 /// `lin.phi0_rank_expected = NV − rank(J_c)`, else
 /// [`ReduceError::AmbiguousRank`]. `k` must be in `1..=l`.
-pub fn reduce(
-    model: &Model,
-    q0: &[f64],
-    lin: &Linearization,
-    k: usize,
-) -> Result<Reduction, ReduceError> {
+pub fn reduce(model: &Model, q0: &[f64], lin: &Linearization, k: usize) -> Result<Reduction, ReduceError> {
     let nv = model.nv;
     if nv < 6 {
         return Err(ReduceError::InvalidArgument(
@@ -126,10 +121,7 @@ pub fn reduce(
     let cols: Vec<DVector<f64>> = order.iter().map(|&i| u.column(i).clone_owned()).collect();
     let modes = DMatrix::from_columns(&cols);
     let u_bar = modes.columns(0, k).clone_owned();
-    let m_hat = DMatrix::from_diagonal(&DVector::from_iterator(
-        k,
-        modal_sigma[..k].iter().map(|s| 1.0 / s),
-    ));
+    let m_hat = DMatrix::from_diagonal(&DVector::from_iterator(k, modal_sigma[..k].iter().map(|s| 1.0 / s)));
     let input_map = u_bar.rows(6, nu).transpose();
     let ke_share = share(&modal_sigma, k);
     Ok(Reduction {
@@ -230,16 +222,7 @@ pub(crate) mod tests {
         let ff = static_feedforward(&model, &mut data, &q0, &contacts).unwrap();
         let tau0: Vec<f64> = ff.tau.iter().copied().collect();
         let v0 = vec![0.0; model.nv];
-        let lin = linearize(
-            &model,
-            &mut data,
-            &q0,
-            &v0,
-            &tau0,
-            &contacts,
-            DEFAULT_EPSILON,
-        )
-        .unwrap();
+        let lin = linearize(&model, &mut data, &q0, &v0, &tau0, &contacts, DEFAULT_EPSILON).unwrap();
         (model, q0, contacts, tau0, lin)
     }
 
@@ -261,10 +244,7 @@ pub(crate) mod tests {
             "Φ0: NV {nv}, rank {} (threshold {:.3e}); σ descending: {:?}",
             full.rank,
             full.threshold,
-            full.sigma
-                .iter()
-                .map(|s| format!("{s:.4e}"))
-                .collect::<Vec<_>>()
+            full.sigma.iter().map(|s| format!("{s:.4e}")).collect::<Vec<_>>()
         );
         println!(
             "modal 1/σ (largest first, = M̂ diagonal): {:?}",
@@ -290,9 +270,8 @@ pub(crate) mod tests {
             let jc_u = (&cd.jc * u).amax();
             assert!(jc_u < 1e-9 * cd.jc.amax(), "J_c Ū = {jc_u:e}");
             // Ū_i are eigenvectors of Φ₀ with the smallest σ.
-            let res = (&lin.phi0 * u
-                - u * DMatrix::from_diagonal(&DVector::from_column_slice(&red.modal_sigma[..k])))
-            .amax();
+            let res =
+                (&lin.phi0 * u - u * DMatrix::from_diagonal(&DVector::from_column_slice(&red.modal_sigma[..k]))).amax();
             assert!(res < 1e-9 * lin.phi0.amax(), "Φ₀Ū − ŪΣ̂ = {res:e}");
             assert!(red.modal_sigma.windows(2).all(|w| w[0] <= w[1]));
             assert!(red.ke_share > 0.0 && red.ke_share < 1.0);
@@ -302,10 +281,7 @@ pub(crate) mod tests {
                 // Reduced KE vs the full ½θ̇ᵀMθ̇ with the CRBA mass matrix.
                 let t_hat = red.kinetic_energy(&qd).unwrap();
                 let t_full = 0.5 * thd.dot(&(&cd.mass_matrix * &thd));
-                assert!(
-                    (t_hat - t_full).abs() < 1e-9 * t_full,
-                    "T̂ = {t_hat}, T = {t_full}"
-                );
+                assert!((t_hat - t_full).abs() < 1e-9 * t_full, "T̂ = {t_hat}, T = {t_full}");
                 // Power: u·q̇ = Δτᵀ S Δθ̇ for any Δτ.
                 let dtau = pseudo_random(red.nu, 100 + s) * 10.0;
                 let u_red = red.input(dtau.as_slice()).unwrap();
@@ -318,13 +294,7 @@ pub(crate) mod tests {
                 // The state map inverts the lift on span(Ū).
                 let mut q = vec![0.0; model.nq];
                 let small = &thd * 1e-3;
-                tauforge_runtime::control::integrate_chart(
-                    &red.layout,
-                    &q0,
-                    small.as_slice(),
-                    &mut q,
-                )
-                .unwrap();
+                tauforge_runtime::control::integrate_chart(&red.layout, &q0, small.as_slice(), &mut q).unwrap();
                 let (qr, vr) = red.state(&q, thd.as_slice()).unwrap();
                 assert!((qr - &qd * 1e-3).amax() < 1e-12);
                 assert!((vr - &qd).amax() < 1e-12);

@@ -144,26 +144,16 @@ impl SplitMix {
 }
 
 /// The Galerkin stiffness `−M̂ŪᵀΓŪ` (k × k) of the linearization's `Γ`.
-pub fn projected_stiffness(
-    red: &Reduction,
-    gamma: &DMatrix<f64>,
-) -> Result<DMatrix<f64>, ReduceError> {
+pub fn projected_stiffness(red: &Reduction, gamma: &DMatrix<f64>) -> Result<DMatrix<f64>, ReduceError> {
     project(red, gamma, "Γ")
 }
 
 /// `Ĉ = −M̂ŪᵀΛŪ` (k × k) of the linearization's `Λ`.
-pub fn projected_damping(
-    red: &Reduction,
-    lambda: &DMatrix<f64>,
-) -> Result<DMatrix<f64>, ReduceError> {
+pub fn projected_damping(red: &Reduction, lambda: &DMatrix<f64>) -> Result<DMatrix<f64>, ReduceError> {
     project(red, lambda, "Λ")
 }
 
-fn project(
-    red: &Reduction,
-    m: &DMatrix<f64>,
-    what: &'static str,
-) -> Result<DMatrix<f64>, ReduceError> {
+fn project(red: &Reduction, m: &DMatrix<f64>, what: &'static str) -> Result<DMatrix<f64>, ReduceError> {
     if m.shape() != (red.nv, red.nv) {
         return Err(ReduceError::Length {
             what,
@@ -320,15 +310,9 @@ pub fn fit_stiffness(
         for (j, sign) in [1.0, -1.0].into_iter().enumerate() {
             let i = 2 * p + j;
             let dq = &d * sign;
-            tauforge_runtime::control::integrate_chart(
-                &red.layout,
-                &red.q0,
-                dq.as_slice(),
-                &mut start,
-            )
-            .map_err(|e| ReduceError::InvalidArgument(format!("q0 ⊞ Δθ: {e}")))?;
-            let (qi, err, its) =
-                hold_contacts(model, &mut data, start.clone(), contacts, &targets, opts);
+            tauforge_runtime::control::integrate_chart(&red.layout, &red.q0, dq.as_slice(), &mut start)
+                .map_err(|e| ReduceError::InvalidArgument(format!("q0 ⊞ Δθ: {e}")))?;
+            let (qi, err, its) = hold_contacts(model, &mut data, start.clone(), contacts, &targets, opts);
             if !(err <= opts.contact_tol) {
                 return Err(ReduceError::ContactProjection {
                     pose: i,
@@ -407,15 +391,10 @@ mod tests {
             for sampling in [PoseSampling::Modal, PoseSampling::ConstraintNullSpace] {
                 let opts = StiffnessOptions {
                     sampling,
-                    poses: if sampling == PoseSampling::Modal {
-                        32
-                    } else {
-                        256
-                    },
+                    poses: if sampling == PoseSampling::Modal { 32 } else { 256 },
                     ..Default::default()
                 };
-                let fit =
-                    fit_stiffness(&model, &red, &contacts, &tau0, &lin.lambda, &opts).unwrap();
+                let fit = fit_stiffness(&model, &red, &contacts, &tau0, &lin.lambda, &opts).unwrap();
                 let d = rel(&fit.g_hat, &galerkin);
                 println!(
                     "k = {k}, {sampling:?}: {} poses, residual {:.3e}, settled after {:?} (rtol {:.0e}), \
@@ -447,11 +426,7 @@ mod tests {
                         // Samples in span(Ū): the fit is the tangent
                         // stiffness; what is left per sample is the
                         // even (second-order) part, O(α) relative.
-                        assert!(
-                            fit.residual_rel < 10.0 * opts.amplitude,
-                            "{}",
-                            fit.residual_rel
-                        );
+                        assert!(fit.residual_rel < 10.0 * opts.amplitude, "{}", fit.residual_rel);
                         assert!(d < 1e-4, "fit vs Galerkin {d:e}");
                     }
                     PoseSampling::ConstraintNullSpace => {

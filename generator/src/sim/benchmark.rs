@@ -88,7 +88,11 @@ pub fn markdown(rows: &[Row]) -> String {
             Outcome::Recovered => "recovered".to_string(),
             Outcome::Fall { t, reason } => format!("fall at {:.0} ms ({reason})", t * 1e3),
             Outcome::NotRecovered { com_error, joint_rate } => {
-                format!("not recovered (CoM {:.1} mm, ‖θ̇‖∞ {:.2} rad/s)", com_error * 1e3, joint_rate)
+                format!(
+                    "not recovered (CoM {:.1} mm, ‖θ̇‖∞ {:.2} rad/s)",
+                    com_error * 1e3,
+                    joint_rate
+                )
             }
         };
         s.push_str(&format!(
@@ -118,8 +122,10 @@ mod tests {
         let (model, c) = setup();
         let e = &c.schedule.entries[0];
         let feet = feet_of(c, e.set).unwrap();
-        let ctrls: Vec<(String, SimPolicy)> =
-            ["lqr", "pd"].iter().map(|n| (n.to_string(), policy(model, c, n, &e.pose).unwrap())).collect();
+        let ctrls: Vec<(String, SimPolicy)> = ["lqr", "pd"]
+            .iter()
+            .map(|n| (n.to_string(), policy(model, c, n, &e.pose).unwrap()))
+            .collect();
         let s = scenario("push-back").unwrap();
         let rows = run(model, &e.q0, &feet, SimOptions::default(), &ctrls, &[s], 25.0, |_| {}).unwrap();
         let md = markdown(&rows);

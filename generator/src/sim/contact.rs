@@ -44,7 +44,13 @@ impl Default for ContactParams {
     /// designed for rigid contacts: the robot starts rocking on its soles
     /// within 50 ms of standing.
     fn default() -> Self {
-        ContactParams { k: 1.0e6, d: 5.0e3, kt: 1.0e6, dt: 5.0e3, mu: 0.8 }
+        ContactParams {
+            k: 1.0e6,
+            d: 5.0e3,
+            kt: 1.0e6,
+            dt: 5.0e3,
+            mu: 0.8,
+        }
     }
 }
 
@@ -89,7 +95,10 @@ pub fn corner_force(c: &ContactParams, p: &[f64; 3], pd: &[f64; 3], st: &mut Cor
     out.damping[2] = c.d;
     out.stiffness[2] = c.k;
     let a = *st.anchor.get_or_insert([p[0], p[1]]);
-    let mut ft = [-c.kt * (p[0] - a[0]) - c.dt * pd[0], -c.kt * (p[1] - a[1]) - c.dt * pd[1]];
+    let mut ft = [
+        -c.kt * (p[0] - a[0]) - c.dt * pd[0],
+        -c.kt * (p[1] - a[1]) - c.dt * pd[1],
+    ];
     let norm = (ft[0] * ft[0] + ft[1] * ft[1]).sqrt();
     let cap = c.mu * fn_raw;
     if norm > cap {
@@ -131,7 +140,9 @@ mod tests {
         let f = corner_force(&c, &[0.1, 0.2, -1e-4], &[0.0, 0.0, 1.0], &mut st);
         assert_eq!(f.f, [0.0; 3]);
         // Dragged far: on the cone, slipping, anchor follows.
-        let mut st = CornerState { anchor: Some([0.0, 0.0]) };
+        let mut st = CornerState {
+            anchor: Some([0.0, 0.0]),
+        };
         let f = corner_force(&c, &[0.05, 0.0, -1e-3], &[0.0; 3], &mut st);
         assert!(f.slipping);
         let ft = (f.f[0] * f.f[0] + f.f[1] * f.f[1]).sqrt();
@@ -139,7 +150,9 @@ mod tests {
         let a = st.anchor.unwrap();
         assert!((c.kt * (0.05 - a[0]) - c.mu * f.f[2]).abs() < 1e-6);
         // Small drag: sticks, spring force.
-        let mut st = CornerState { anchor: Some([0.0, 0.0]) };
+        let mut st = CornerState {
+            anchor: Some([0.0, 0.0]),
+        };
         let f = corner_force(&c, &[1e-4, 0.0, -1e-3], &[0.0; 3], &mut st);
         assert!(!f.slipping && (f.f[0] + c.kt * 1e-4).abs() < 1e-9);
     }
@@ -151,19 +164,29 @@ mod tests {
     fn contact_converges_in_the_time_step() {
         use crate::sim::scenario::{scenario, tests::bench};
         let s = scenario("push-back-150").unwrap();
-        let traces: Vec<Vec<(f64, f64)>> = [5e-4, 2.5e-4, 1.25e-4].iter().map(|&dt| bench("lqr", dt).run(s, s.force).unwrap().com_trace).collect();
+        let traces: Vec<Vec<(f64, f64)>> = [5e-4, 2.5e-4, 1.25e-4]
+            .iter()
+            .map(|&dt| bench("lqr", dt).run(s, s.force).unwrap().com_trace)
+            .collect();
         let diff = |a: &[(f64, f64)], b: &[(f64, f64)]| {
             let n = a.len().min(b.len());
             assert!(n > 3000, "{n} samples");
-            (0..n).map(|i| {
-                assert!((a[i].0 - b[i].0).abs() < 1e-9);
-                (a[i].1 - b[i].1).abs()
-            }).fold(0.0f64, f64::max)
+            (0..n)
+                .map(|i| {
+                    assert!((a[i].0 - b[i].0).abs() < 1e-9);
+                    (a[i].1 - b[i].1).abs()
+                })
+                .fold(0.0f64, f64::max)
         };
         let e1 = diff(&traces[0], &traces[1]);
         let e2 = diff(&traces[1], &traces[2]);
         let peak = traces[2].iter().map(|x| x.1).fold(0.0f64, f64::max);
-        println!("CoM error peak {:.2} mm; |dt − dt/2| {:.4} mm, |dt/2 − dt/4| {:.4} mm", peak * 1e3, e1 * 1e3, e2 * 1e3);
+        println!(
+            "CoM error peak {:.2} mm; |dt − dt/2| {:.4} mm, |dt/2 − dt/4| {:.4} mm",
+            peak * 1e3,
+            e1 * 1e3,
+            e2 * 1e3
+        );
         assert!(e1 < 0.05 * peak, "e1 {e1:e} vs peak {peak:e}");
         assert!(e2 < 0.75 * e1, "not converging: {e1:e} → {e2:e}");
     }

@@ -99,12 +99,12 @@
 
 use super::feedforward::{distributed_feedforward, inverse_dynamics_feedforward};
 use super::integrator::{SimError, SimOptions};
-use crate::engine::Data;
 use super::reference::{com_of, min_jerk, path, placements, solve_pose, PoseFamily, Targets};
 use super::scenario::{feet_of, COM_TOL, JOINT_RATE_TOL, SETTLE};
 use super::tracking::{run_tracking, Gains, RefState, Tracking};
 use crate::config::{Config, Controller};
 use crate::control::spec::{ContactSetSpec, PoseSpec};
+use crate::engine::Data;
 use crate::model::{JointKind, Model};
 use serde::Serialize;
 
@@ -170,7 +170,16 @@ pub fn single_support_pose(model: &Model, c: &Controller) -> Result<Vec<f64>, St
     let frames: Vec<usize> = feet_of(c, e.set)?.iter().map(|f| f.frame).collect();
     let f0 = placements(model, &e.q0, &frames);
     let a = f0[0].1.trans;
-    solve_pose(model, &e.q0, &Targets { feet: f0.clone(), base_z: None, com_xy: Some([a[0], a[1]]), upright: true })
+    solve_pose(
+        model,
+        &e.q0,
+        &Targets {
+            feet: f0.clone(),
+            base_z: None,
+            com_xy: Some([a[0], a[1]]),
+            upright: true,
+        },
+    )
 }
 
 /// The two joints nearest the sole frame of contact `contact` (its ankle).
@@ -197,7 +206,12 @@ fn ankle_joints(model: &Model, c: &Controller, contact: usize) -> Vec<String> {
 /// the run (always `Some`; an `Option` for the callers' fallback).
 pub fn single_support_config(cfg: &Config, model: &Model, c: &Controller) -> Result<Option<Config>, String> {
     let e = c.schedule.entries.first().ok_or("empty gain table")?;
-    let anchor_idx = *c.resolved.sets.get(e.set).and_then(|s| s.1.first()).ok_or("the first entry's set has no contact")?;
+    let anchor_idx = *c
+        .resolved
+        .sets
+        .get(e.set)
+        .and_then(|s| s.1.first())
+        .ok_or("the first entry's set has no contact")?;
     let mut out = cfg.clone();
     out.reduced.clear();
     let spec = out.controller.as_mut().ok_or("no [controller] table")?;
@@ -208,8 +222,16 @@ pub fn single_support_config(cfg: &Config, model: &Model, c: &Controller) -> Res
     if single_entry(c).is_none() {
         let anchor = c.resolved.contacts[anchor_idx].name.clone();
         let q = single_support_pose(model, c)?;
-        out.contact_sets.push(ContactSetSpec { name: "single".into(), contacts: vec![anchor] });
-        out.poses.push(PoseSpec { name: "single_stand".into(), set: "single".into(), schedule: 0.0, joints: joint_map(model, &q)? });
+        out.contact_sets.push(ContactSetSpec {
+            name: "single".into(),
+            contacts: vec![anchor],
+        });
+        out.poses.push(PoseSpec {
+            name: "single_stand".into(),
+            set: "single".into(),
+            schedule: 0.0,
+            joints: joint_map(model, &q)?,
+        });
     }
     Ok(Some(out))
 }
@@ -240,17 +262,30 @@ impl ContactSwitch {
         let e = &c.schedule.entries[0];
         let feet = feet_of(c, e.set)?;
         if feet.len() != 2 {
-            return Err(format!("contact-switch needs two feet in the first set, it has {}", feet.len()));
+            return Err(format!(
+                "contact-switch needs two feet in the first set, it has {}",
+                feet.len()
+            ));
         }
         let frames: Vec<usize> = feet.iter().map(|f| f.frame).collect();
         let f0 = placements(model, &e.q0, &frames);
         let q1 = single_support_pose(model, c)?;
-        let shift = path(model, &e.q0, &q1, 50, |_| Targets { feet: f0.clone(), base_z: None, com_xy: None, upright: false })?;
+        let shift = path(model, &e.q0, &q1, 50, |_| Targets {
+            feet: f0.clone(),
+            base_z: None,
+            com_xy: None,
+            upright: false,
+        })?;
         let a = f0[0].1.trans;
         let lift = PoseFamily::solve(model, &q1, 0.0, LIFT_HEIGHT, 40, |h| {
             let mut up = f0[1].1;
             up.trans[2] += h;
-            Targets { feet: vec![f0[0], (f0[1].0, up)], base_z: None, com_xy: Some([a[0], a[1]]), upright: true }
+            Targets {
+                feet: vec![f0[0], (f0[1].0, up)],
+                base_z: None,
+                com_xy: Some([a[0], a[1]]),
+                upright: true,
+            }
         })?;
         // The stance sole's extent toward the swing sole: half of it is the
         // inset of its load point (the CoM inside the stance sole by half its
@@ -270,7 +305,14 @@ impl ContactSwitch {
             })
             .fold(0.0f64, f64::max);
         let inset = (INSET * ext / l).clamp(0.0, 0.5);
-        Ok(ContactSwitch { double: 0, single, shift, lift, swing: 1, inset })
+        Ok(ContactSwitch {
+            double: 0,
+            single,
+            shift,
+            lift,
+            swing: 1,
+            inset,
+        })
     }
 
     /// The reference at `t` (`ws` a workspace for the feed-forward).
@@ -290,17 +332,29 @@ impl ContactSwitch {
             let a: Vec<f64> = dq.iter().zip(&curv).map(|(x, c)| c * sd * sd + x * sdd).collect();
             let share = swing_share(model, &q, cd, sw, inset).max(SWING_FLOOR * (1.0 - w));
             let tau_ff = if share > 0.0 {
-                let shares: Vec<f64> = (0..cd.len()).map(|k| if k == sw { share } else { 1.0 - share }).collect();
+                let shares: Vec<f64> = (0..cd.len())
+                    .map(|k| if k == sw { share } else { 1.0 - share })
+                    .collect();
                 distributed_feedforward(model, ws, &q, &v, &a, cd, &shares)?
             } else {
                 inverse_dynamics_feedforward(model, ws, &q, &v, &a, cs)?
             };
-            Ok(RefState { q, v, schedule: w, gains: Gains::Blend(self.double, self.single), tau_ff: Some(tau_ff) })
+            Ok(RefState {
+                q,
+                v,
+                schedule: w,
+                gains: Gains::Blend(self.double, self.single),
+                tau_ff: Some(tau_ff),
+            })
         };
         // s̈ of the minimum-jerk progress.
         let sdd = |t: f64, t0: f64, p: f64| -> f64 {
             let u = (t - t0) / p;
-            if u > 0.0 && u < 1.0 { 60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / (p * p) } else { 0.0 }
+            if u > 0.0 && u < 1.0 {
+                60.0 * u * (1.0 - u) * (1.0 - 2.0 * u) / (p * p)
+            } else {
+                0.0
+            }
         };
         if t < T_LIFT {
             // Hand-over in time over HOLD, once the CoM is above the
@@ -317,7 +371,13 @@ impl ContactSwitch {
             // (the table's τ₀ is that of the single-support entry's own pose).
             let z = vec![0.0; model.nv];
             let tau_ff = inverse_dynamics_feedforward(model, ws, &q, &z, &z, cs)?;
-            Ok(RefState { q, v: dq.iter().map(|x| x * hd).collect(), schedule: 0.0, gains: Gains::Fixed(self.single), tau_ff: Some(tau_ff) })
+            Ok(RefState {
+                q,
+                v: dq.iter().map(|x| x * hd).collect(),
+                schedule: 0.0,
+                gains: Gains::Fixed(self.single),
+                tau_ff: Some(tau_ff),
+            })
         } else {
             // Back: the double-support gains return over HOLD after the
             // touch-down, the swing foot reloaded from the floor share.
@@ -336,7 +396,13 @@ impl ContactSwitch {
 /// stance origin), so the swing foot unloads smoothly, is unloaded for the
 /// rest of the shift, and the CoPs stay near the sole origins instead of
 /// rolling to an edge.
-pub fn swing_share(model: &Model, q: &[f64], contacts: &[crate::engine::contact::Contact], swing: usize, inset: f64) -> f64 {
+pub fn swing_share(
+    model: &Model,
+    q: &[f64],
+    contacts: &[crate::engine::contact::Contact],
+    swing: usize,
+    inset: f64,
+) -> f64 {
     let frames: Vec<usize> = contacts.iter().map(|c| c.frame()).collect();
     let p = placements(model, q, &frames);
     let (a, b) = (p[1 - swing.min(1)].1.trans, p[swing].1.trans);
@@ -401,13 +467,24 @@ pub struct ContactSwitchReport {
 }
 
 /// Runs the switch.
-pub fn run(model: &Model, c: &Controller, cs: &ContactSwitch, opts: SimOptions) -> Result<ContactSwitchReport, SimError> {
+pub fn run(
+    model: &Model,
+    c: &Controller,
+    cs: &ContactSwitch,
+    opts: SimOptions,
+) -> Result<ContactSwitchReport, SimError> {
     let e = &c.schedule.entries[cs.double];
     let feet = feet_of(c, e.set).map_err(SimError::Setup)?;
     let swing_frame = feet[cs.swing].frame;
     let start = placements(model, &e.q0, &[swing_frame])[0].1.trans;
     let mut ws = Data::<f64>::new(model);
-    let mut pol = Tracking::new(model, &c.schedule, 0.0, opts.control_dt, Box::new(move |t| cs.reference(model, c, t, &mut ws)));
+    let mut pol = Tracking::new(
+        model,
+        &c.schedule,
+        0.0,
+        opts.control_dt,
+        Box::new(move |t| cs.reference(model, c, t, &mut ws)),
+    );
     let mut ws2 = Data::<f64>::new(model);
     let (mut peak, mut lift) = (0.0f64, 0.0f64);
     let mut data = crate::engine::Data::<f64>::new(model);
@@ -430,7 +507,10 @@ pub fn run(model: &Model, c: &Controller, cs: &ContactSwitch, opts: SimOptions) 
         &mut pol,
         |t| (0..n).map(|i| i == sw && t >= T_LIFT && t < T_BACK + 0.05).collect(),
         |sim| {
-            let qr = cs.reference(model, c, sim.t, &mut ws2).map(|r| r.q).unwrap_or_else(|_| sim.q.clone());
+            let qr = cs
+                .reference(model, c, sim.t, &mut ws2)
+                .map(|r| r.q)
+                .unwrap_or_else(|_| sim.q.clone());
             let cr = crate::engine::com::center_of_mass(model, &mut data, &qr);
             let c = sim.com();
             let err = ((c[0] - cr[0]).powi(2) + (c[1] - cr[1]).powi(2) + (c[2] - cr[2]).powi(2)).sqrt();
@@ -443,11 +523,22 @@ pub fn run(model: &Model, c: &Controller, cs: &ContactSwitch, opts: SimOptions) 
             }
             tick += 1;
             if trace && tick % 20 == 0 {
-                let mut line = format!("t {:.3} com_err {:+.4} {:+.4} {:+.4}", sim.t, c[0] - cr[0], c[1] - cr[1], c[2] - cr[2]);
+                let mut line = format!(
+                    "t {:.3} com_err {:+.4} {:+.4} {:+.4}",
+                    sim.t,
+                    c[0] - cr[0],
+                    c[1] - cr[1],
+                    c[2] - cr[2]
+                );
                 for (i, (f, cop)) in loads.iter().enumerate() {
                     let s = sim.info.soles[i].trans;
                     let s0 = placements(model, &e.q0, &[sim.feet[i].frame])[0].1.trans;
-                    line += &format!(" | foot{i} fz {f:7.1} cop ({:+.3},{:+.3}) slide {:.2}mm", cop[0], cop[1], 1e3 * ((s[0] - s0[0]).hypot(s[1] - s0[1])));
+                    line += &format!(
+                        " | foot{i} fz {f:7.1} cop ({:+.3},{:+.3}) slide {:.2}mm",
+                        cop[0],
+                        cop[1],
+                        1e3 * ((s[0] - s0[0]).hypot(s[1] - s0[1]))
+                    );
                 }
                 eprintln!("{line}");
             }
@@ -509,11 +600,20 @@ mod tests {
             let f0 = placements(&model, &c.schedule.entries[0].q0, &frames);
             let q1 = cs.shift.q.last().unwrap();
             let com = com_of(&model, q1);
-            assert!((com[0] - f0[0].1.trans[0]).abs() < 1e-8 && (com[1] - f0[0].1.trans[1]).abs() < 1e-8, "{name}: {com:?}");
+            assert!(
+                (com[0] - f0[0].1.trans[0]).abs() < 1e-8 && (com[1] - f0[0].1.trans[1]).abs() < 1e-8,
+                "{name}: {com:?}"
+            );
             let top = cs.lift.q.last().unwrap();
             let f = placements(&model, top, &frames);
-            assert!((f[1].1.trans[2] - f0[1].1.trans[2] - LIFT_HEIGHT).abs() < 1e-8, "{name}");
-            assert!((0..3).all(|k| (f[0].1.trans[k] - f0[0].1.trans[k]).abs() < 1e-8), "{name}");
+            assert!(
+                (f[1].1.trans[2] - f0[1].1.trans[2] - LIFT_HEIGHT).abs() < 1e-8,
+                "{name}"
+            );
+            assert!(
+                (0..3).all(|k| (f[0].1.trans[k] - f0[0].1.trans[k]).abs() < 1e-8),
+                "{name}"
+            );
         }
     }
 
@@ -532,7 +632,10 @@ mod tests {
             let r = run(&model, &c, &cs, SimOptions::default()).unwrap();
             println!("{name}: {r:?}");
             assert!(r.completed, "{name}: {r:?}");
-            assert!(r.max_lift > 0.5 * LIFT_HEIGHT, "{name}: the swing foot did not lift: {r:?}");
+            assert!(
+                r.max_lift > 0.5 * LIFT_HEIGHT,
+                "{name}: the swing foot did not lift: {r:?}"
+            );
         }
     }
 
@@ -569,9 +672,25 @@ mod tests {
             let e = &c.schedule.entries[k];
             let feet = feet_of(&c, e.set).unwrap();
             assert_eq!(feet.len(), 1, "{name}");
-            let r0 = RefState { q: e.q0.clone(), v: vec![0.0; model.nv], schedule: 0.0, gains: Gains::Fixed(k), tau_ff: None };
+            let r0 = RefState {
+                q: e.q0.clone(),
+                v: vec![0.0; model.nv],
+                schedule: 0.0,
+                gains: Gains::Fixed(k),
+                tau_ff: None,
+            };
             let mut pol = Tracking::new(&model, &c.schedule, 0.0, 1e-3, Box::new(move |_| Ok(r0.clone())));
-            let mut r = run_tracking(&model, e.q0.clone(), feet, SimOptions::default(), 3.0, &mut pol, |_| vec![false], |_| {}).unwrap();
+            let mut r = run_tracking(
+                &model,
+                e.q0.clone(),
+                feet,
+                SimOptions::default(),
+                3.0,
+                &mut pol,
+                |_| vec![false],
+                |_| {},
+            )
+            .unwrap();
             let (c1, c0) = (r.sim.com(), com_of(&model, &e.q0));
             let drift = ((c1[0] - c0[0]).powi(2) + (c1[1] - c0[1]).powi(2) + (c1[2] - c0[2]).powi(2)).sqrt();
             println!("{name}: fall {:?}, CoM drift {:.3} mm", r.fall, drift * 1e3);

@@ -65,10 +65,19 @@ fn status(s: Status) -> Result<(), String> {
 impl Policy for SimPolicy<'_> {
     fn tau(&mut self, q: &[f64], v: &[f64], tau: &mut [f64]) -> Result<(), String> {
         match self {
-            SimPolicy::Lqr { law, set, schedule } => status(law.step(*set, *schedule, q, v, tau).map_err(|e| format!("{e:?}"))?),
+            SimPolicy::Lqr { law, set, schedule } => {
+                status(law.step(*set, *schedule, q, v, tau).map_err(|e| format!("{e:?}"))?)
+            }
             SimPolicy::Reduced(law) => status(law.step(q, v, tau).map_err(|e| format!("{e:?}"))?),
             SimPolicy::ReducedQp(p) => p.tau(q, v, tau),
-            SimPolicy::Pd { model, q0, tau0, kp, kd, limit } => {
+            SimPolicy::Pd {
+                model,
+                q0,
+                tau0,
+                kp,
+                kd,
+                limit,
+            } => {
                 let x = difference(model, q0, q);
                 for i in 0..tau.len() {
                     let mut t = tau0[i] - kp[i] * x[6 + i] - kd[i] * v[6 + i];
@@ -109,20 +118,40 @@ fn qp_policy<'m>(model: &'m Model, c: &Controller, name: &str) -> Option<Result<
     let base = name.strip_suffix("-qp")?;
     let (i, d) = c.reduced.iter().enumerate().find(|(_, r)| r.name == base)?;
     Some((|| {
-        let e = c.schedule.entries.iter().find(|e| e.pose == d.pose).ok_or_else(|| format!("{name}: pose \"{}\" not designed", d.pose))?;
-        let opts = QpOptions { mu: super::contact::ContactParams::default().mu, ..QpOptions::default() };
-        let idx = &c.resolved.sets.get(e.set).ok_or_else(|| format!("{name}: no contact set {}", e.set))?.1;
+        let e = c
+            .schedule
+            .entries
+            .iter()
+            .find(|e| e.pose == d.pose)
+            .ok_or_else(|| format!("{name}: pose \"{}\" not designed", d.pose))?;
+        let opts = QpOptions {
+            mu: super::contact::ContactParams::default().mu,
+            ..QpOptions::default()
+        };
+        let idx = &c
+            .resolved
+            .sets
+            .get(e.set)
+            .ok_or_else(|| format!("{name}: no contact set {}", e.set))?
+            .1;
         let contacts = idx
             .iter()
             .map(|&k| {
                 let rc = &c.resolved.contacts[k];
-                QpContact::new(rc.contact, &rc.corners, opts.cop_margin).map_err(|err| format!("{name}: contact \"{}\": {err}", rc.name))
+                QpContact::new(rc.contact, &rc.corners, opts.cop_margin)
+                    .map_err(|err| format!("{name}: contact \"{}\": {err}", rc.name))
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let map = QpTorqueMap::new(model, d.controller.clone(), contacts, &c.schedule.effort_limit, opts).map_err(|err| format!("{name}: {err}"))?;
+        let map = QpTorqueMap::new(model, d.controller.clone(), contacts, &c.schedule.effort_limit, opts)
+            .map_err(|err| format!("{name}: {err}"))?;
         let joint_pd = c.resolved.reduced.get(i).and_then(|r| r.options.joint_pd);
         let fallback = EngineReduced::new(model, &d.controller, joint_pd, &c.schedule.effort_limit);
-        Ok(SimPolicy::ReducedQp(Box::new(QpPolicy { model, map, fallback, stats: Default::default() })))
+        Ok(SimPolicy::ReducedQp(Box::new(QpPolicy {
+            model,
+            map,
+            fallback,
+            stats: Default::default(),
+        })))
     })())
 }
 
@@ -136,7 +165,11 @@ pub fn policy<'m>(model: &'m Model, c: &Controller, name: &str, pose: &str) -> R
         .ok_or_else(|| format!("no pose \"{pose}\" in the gain table"))?;
     let nv = model.nv;
     match name {
-        "lqr" => Ok(SimPolicy::Lqr { law: EngineController::new(model, &c.schedule), set: entry.set as u16, schedule: entry.schedule }),
+        "lqr" => Ok(SimPolicy::Lqr {
+            law: EngineController::new(model, &c.schedule),
+            set: entry.set as u16,
+            schedule: entry.schedule,
+        }),
         "pd" => {
             let nu = nv - 6;
             Ok(SimPolicy::Pd {
@@ -157,9 +190,19 @@ pub fn policy<'m>(model: &'m Model, c: &Controller, name: &str, pose: &str) -> R
                 .iter()
                 .enumerate()
                 .find(|(_, r)| r.name == name)
-                .ok_or_else(|| format!("no controller \"{name}\" (known: {})", [names(c), qp_names(c)].concat().join(", ")))?;
+                .ok_or_else(|| {
+                    format!(
+                        "no controller \"{name}\" (known: {})",
+                        [names(c), qp_names(c)].concat().join(", ")
+                    )
+                })?;
             let joint_pd = c.resolved.reduced.get(i).and_then(|r| r.options.joint_pd);
-            Ok(SimPolicy::Reduced(EngineReduced::new(model, &d.controller, joint_pd, &c.schedule.effort_limit)))
+            Ok(SimPolicy::Reduced(EngineReduced::new(
+                model,
+                &d.controller,
+                joint_pd,
+                &c.schedule.effort_limit,
+            )))
         }
     }
 }
@@ -198,7 +241,10 @@ mod tests {
             assert_eq!(t.to_bits(), t0.to_bits());
         }
         let err = policy(model, c, "nope", &e.pose).err().unwrap();
-        assert!(err.contains("\"nope\"") && err.contains("lqr") && err.contains("k5-qp"), "{err}");
+        assert!(
+            err.contains("\"nope\"") && err.contains("lqr") && err.contains("k5-qp"),
+            "{err}"
+        );
         let err = policy(model, c, "lqr", "nowhere").err().unwrap();
         assert!(err.contains("\"nowhere\""), "{err}");
     }

@@ -36,7 +36,14 @@ use crate::model::Model;
 use nalgebra::{DMatrix, DVector};
 
 /// τ (NU) realizing (q, v, a) with `contacts` held, minimum norm.
-pub fn inverse_dynamics_feedforward(model: &Model, data: &mut Data<f64>, q: &[f64], v: &[f64], a: &[f64], contacts: &[Contact]) -> Result<Vec<f64>, String> {
+pub fn inverse_dynamics_feedforward(
+    model: &Model,
+    data: &mut Data<f64>,
+    q: &[f64],
+    v: &[f64],
+    a: &[f64],
+    contacts: &[Contact],
+) -> Result<Vec<f64>, String> {
     let nv = model.nv;
     let nu = nv - 6;
     let m = DMatrix::from_row_slice(nv, nv, crba(model, data, q));
@@ -59,7 +66,10 @@ pub fn inverse_dynamics_feedforward(model: &Model, data: &mut Data<f64>, q: &[f6
     let mut rhs = DVector::<f64>::zeros(n);
     rhs.rows_mut(0, rows).copy_from(&(&jj * &bj));
     rhs.rows_mut(rows, 6).copy_from(&bb);
-    let x = kkt.lu().solve(&rhs).ok_or("feed-forward: singular KKT system (contacts cannot carry the base)")?;
+    let x = kkt
+        .lu()
+        .solve(&rhs)
+        .ok_or("feed-forward: singular KKT system (contacts cannot carry the base)")?;
     let f = x.rows(0, rows).clone_owned();
     let tau = bj - jj.transpose() * f;
     if tau.iter().all(|t| t.is_finite()) {
@@ -77,9 +87,21 @@ const MOMENT_WEIGHT2: f64 = 100.0;
 
 /// τ (NU) realizing (q, v, a) with `contacts` held and contact k carrying
 /// about `share[k]` of the weight, CoP at its origin (module doc).
-pub fn distributed_feedforward(model: &Model, data: &mut Data<f64>, q: &[f64], v: &[f64], a: &[f64], contacts: &[Contact], share: &[f64]) -> Result<Vec<f64>, String> {
+pub fn distributed_feedforward(
+    model: &Model,
+    data: &mut Data<f64>,
+    q: &[f64],
+    v: &[f64],
+    a: &[f64],
+    contacts: &[Contact],
+    share: &[f64],
+) -> Result<Vec<f64>, String> {
     if share.len() != contacts.len() {
-        return Err(format!("feed-forward: {} shares for {} contacts", share.len(), contacts.len()));
+        return Err(format!(
+            "feed-forward: {} shares for {} contacts",
+            share.len(),
+            contacts.len()
+        ));
     }
     let nv = model.nv;
     let nu = nv - 6;
@@ -120,13 +142,17 @@ pub fn distributed_feedforward(model: &Model, data: &mut Data<f64>, q: &[f64], v
     }
     let n = rows + 6;
     let mut kkt = DMatrix::<f64>::zeros(n, n);
-    kkt.view_mut((0, 0), (rows, rows)).copy_from(&DMatrix::from_diagonal(&w2));
+    kkt.view_mut((0, 0), (rows, rows))
+        .copy_from(&DMatrix::from_diagonal(&w2));
     kkt.view_mut((0, rows), (rows, 6)).copy_from(&jb);
     kkt.view_mut((rows, 0), (6, rows)).copy_from(&jb.transpose());
     let mut rhs = DVector::<f64>::zeros(n);
     rhs.rows_mut(0, rows).copy_from(&w2.component_mul(&fdes));
     rhs.rows_mut(rows, 6).copy_from(&b.rows(0, 6));
-    let x = kkt.lu().solve(&rhs).ok_or("feed-forward: singular KKT system (contacts cannot carry the base)")?;
+    let x = kkt
+        .lu()
+        .solve(&rhs)
+        .ok_or("feed-forward: singular KKT system (contacts cannot carry the base)")?;
     let f = x.rows(0, rows).clone_owned();
     let tau = b.rows(6, nu) - jj.transpose() * f;
     if tau.iter().all(|t| t.is_finite()) {
@@ -153,11 +179,19 @@ mod tests {
             let z = vec![0.0; model.nv];
             let t = inverse_dynamics_feedforward(model, &mut data, &e.q0, &z, &z, contacts).unwrap();
             let s = static_feedforward(model, &mut data, &e.q0, contacts).unwrap();
-            let err = t.iter().zip(s.tau.iter()).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);
+            let err = t
+                .iter()
+                .zip(s.tau.iter())
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0f64, f64::max);
             assert!(err < 1e-6 * (1.0 + s.tau.amax()), "pose {}: {err:e}", e.pose);
             assert_eq!(e.tau0.len(), t.len());
             let err0 = t.iter().zip(&e.tau0).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);
-            assert!(err0 < 1e-6 * (1.0 + s.tau.amax()), "pose {}: vs table τ₀ {err0:e}", e.pose);
+            assert!(
+                err0 < 1e-6 * (1.0 + s.tau.amax()),
+                "pose {}: vs table τ₀ {err0:e}",
+                e.pose
+            );
         }
         // Dynamic: base rows balanced by some f, joint rows by τ.
         let e = &c.schedule.entries[1];
@@ -165,7 +199,15 @@ mod tests {
         let v: Vec<f64> = (0..model.nv).map(|i| 0.1 * (i as f64).cos()).collect();
         let a: Vec<f64> = (0..model.nv).map(|i| 0.5 * (i as f64 * 0.7).sin()).collect();
         let t = inverse_dynamics_feedforward(model, &mut data, &e.q0, &v, &a, contacts).unwrap();
-        let t0 = inverse_dynamics_feedforward(model, &mut data, &e.q0, &vec![0.0; model.nv], &vec![0.0; model.nv], contacts).unwrap();
+        let t0 = inverse_dynamics_feedforward(
+            model,
+            &mut data,
+            &e.q0,
+            &vec![0.0; model.nv],
+            &vec![0.0; model.nv],
+            contacts,
+        )
+        .unwrap();
         let d = t.iter().zip(&t0).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);
         assert!(d > 1e-3, "the dynamics changed nothing");
     }
@@ -181,7 +223,10 @@ mod tests {
         let cfg = crate::config::Config::from_toml_file(std::path::Path::new(&path)).unwrap();
         let model = cfg.load_model().unwrap();
         let c = cfg.design_controller(&model).unwrap().unwrap();
-        let c2 = single_support_config(&cfg, &model, &c).unwrap().map(|g| g.design_controller(&model).unwrap().unwrap()).unwrap_or(c);
+        let c2 = single_support_config(&cfg, &model, &c)
+            .unwrap()
+            .map(|g| g.design_controller(&model).unwrap().unwrap())
+            .unwrap_or(c);
         let e = &c2.schedule.entries[0];
         let both = &c2.schedule.set_contacts[e.set];
         let q1 = single_support_pose(&model, &c2).unwrap();

@@ -112,7 +112,15 @@ impl Default for SimOptions {
     /// dt = 0.5 ms, 1 kHz control, no delay, no noise, default contact,
     /// joint limits on.
     fn default() -> Self {
-        SimOptions { dt: 5e-4, control_dt: 1e-3, delay: false, noise: None, contact: ContactParams::default(), ground: true, limits: true }
+        SimOptions {
+            dt: 5e-4,
+            control_dt: 1e-3,
+            delay: false,
+            noise: None,
+            contact: ContactParams::default(),
+            ground: true,
+            limits: true,
+        }
     }
 }
 
@@ -239,16 +247,31 @@ fn point_jacobian(j6: &[f64], nv: usize, o: &[f64; 3], p: &[f64; 3], out: &mut [
 
 impl<'m> Sim<'m> {
     /// A simulator at (q, v) with zero torque applied until the first tick.
-    pub fn new(model: &'m Model, q: Vec<f64>, v: Vec<f64>, feet: Vec<Foot>, opts: SimOptions) -> Result<Self, SimError> {
+    pub fn new(
+        model: &'m Model,
+        q: Vec<f64>,
+        v: Vec<f64>,
+        feet: Vec<Foot>,
+        opts: SimOptions,
+    ) -> Result<Self, SimError> {
         if q.len() != model.nq || v.len() != model.nv || model.nv < 6 {
-            return Err(SimError::Setup(format!("state dims {}/{} for nq {} nv {} (floating base needed)", q.len(), v.len(), model.nq, model.nv)));
+            return Err(SimError::Setup(format!(
+                "state dims {}/{} for nq {} nv {} (floating base needed)",
+                q.len(),
+                v.len(),
+                model.nq,
+                model.nv
+            )));
         }
         if !(opts.dt > 0.0 && opts.dt <= 1e-3) {
             return Err(SimError::Setup(format!("dt = {} s: must be in (0, 1 ms]", opts.dt)));
         }
         let r = opts.control_dt / opts.dt;
         if !(r >= 1.0 - 1e-9) || (r - r.round()).abs() > 1e-6 {
-            return Err(SimError::Setup(format!("control_dt = {} s is not a multiple of dt = {} s", opts.control_dt, opts.dt)));
+            return Err(SimError::Setup(format!(
+                "control_dt = {} s is not a multiple of dt = {} s",
+                opts.control_dt, opts.dt
+            )));
         }
         for f in &feet {
             if f.frame >= model.frames.len() {
@@ -256,7 +279,10 @@ impl<'m> Sim<'m> {
             }
         }
         let nu = model.nv - 6;
-        let corners = feet.iter().map(|f| vec![CornerState::default(); f.corners.len()]).collect();
+        let corners = feet
+            .iter()
+            .map(|f| vec![CornerState::default(); f.corners.len()])
+            .collect();
         let seed = opts.noise.map(|n| n.seed).unwrap_or(0);
         Ok(Sim {
             model,
@@ -277,8 +303,16 @@ impl<'m> Sim<'m> {
             jbuf: vec![0.0; 6 * model.nv],
             jc: vec![0.0; 3 * model.nv],
             a: DMatrix::zeros(model.nv, model.nv),
-            effort_limit: if opts.limits { crate::control::schedule::effort_limits(model).0 } else { vec![0.0; nu] },
-            position_limits: if opts.limits { super::reference::position_limits(model) } else { Vec::new() },
+            effort_limit: if opts.limits {
+                crate::control::schedule::effort_limits(model).0
+            } else {
+                vec![0.0; nu]
+            },
+            position_limits: if opts.limits {
+                super::reference::position_limits(model)
+            } else {
+                Vec::new()
+            },
         })
     }
 
@@ -302,7 +336,9 @@ impl<'m> Sim<'m> {
             }
         }
         let mut out = vec![0.0; self.tau.len()];
-        policy.tau(&qm, &vm, &mut out).map_err(|reason| SimError::Controller { t: self.t, reason })?;
+        policy
+            .tau(&qm, &vm, &mut out)
+            .map_err(|reason| SimError::Controller { t: self.t, reason })?;
         if self.opts.delay {
             self.tau = core::mem::replace(&mut self.pending, out);
         } else {
@@ -327,7 +363,13 @@ impl<'m> Sim<'m> {
         if self.opts.ground {
             for (fi, foot) in self.feet.iter().enumerate() {
                 let o_m_f = frame_placement(model, &self.data, foot.frame);
-                frame_jacobian_after_fk(model, &self.data, foot.frame, ReferenceFrame::LocalWorldAligned, &mut self.jbuf);
+                frame_jacobian_after_fk(
+                    model,
+                    &self.data,
+                    foot.frame,
+                    ReferenceFrame::LocalWorldAligned,
+                    &mut self.jbuf,
+                );
                 let mut fs = Vec::with_capacity(foot.corners.len());
                 for (ci, c) in foot.corners.iter().enumerate() {
                     let p = o_m_f.act_point(c);
@@ -374,7 +416,13 @@ impl<'m> Sim<'m> {
                 continue;
             }
             let o_m_f = frame_placement(model, &self.data, p.frame);
-            frame_jacobian_after_fk(model, &self.data, p.frame, ReferenceFrame::LocalWorldAligned, &mut self.jbuf);
+            frame_jacobian_after_fk(
+                model,
+                &self.data,
+                p.frame,
+                ReferenceFrame::LocalWorldAligned,
+                &mut self.jbuf,
+            );
             let x = o_m_f.act_point(&p.point);
             point_jacobian(&self.jbuf, nv, &o_m_f.trans, &x, &mut self.jc);
             for r in 0..3 {
@@ -393,7 +441,13 @@ impl<'m> Sim<'m> {
         }
         for &(iq, iv, lo, hi) in &self.position_limits {
             let (x, w) = (self.q[iq], self.v[iv]);
-            let (depth, sign) = if x < lo { (lo - x, 1.0) } else if x > hi { (x - hi, -1.0) } else { continue };
+            let (depth, sign) = if x < lo {
+                (lo - x, 1.0)
+            } else if x > hi {
+                (x - hi, -1.0)
+            } else {
+                continue;
+            };
             // Along the stop's normal (sign·θ̇ is the rate into the joint range).
             let f = JOINT_STOP.k * depth + JOINT_STOP.d * sign * w * -1.0;
             if f <= 0.0 {
@@ -490,7 +544,13 @@ mod tests {
         model.gravity = [0.0; 3];
         let q = model.neutral();
         let v: Vec<f64> = (0..model.nv).map(|i| 0.3 * ((i as f64) * 1.3).sin()).collect();
-        let opts = SimOptions { dt: 5e-5, control_dt: 5e-5, ground: false, limits: false, ..Default::default() };
+        let opts = SimOptions {
+            dt: 5e-5,
+            control_dt: 5e-5,
+            ground: false,
+            limits: false,
+            ..Default::default()
+        };
         let mut sim = Sim::new(model, q, v, vec![], opts).unwrap();
         let e0 = sim.energy();
         let mut worst = 0.0f64;
@@ -536,7 +596,11 @@ mod tests {
         let knee = &m.bodies[k];
         let (iq, iv, hi) = (knee.idx_q, knee.idx_v, knee.limits.upper.unwrap());
         let run = |limits: bool, cmd: f64| {
-            let opts = SimOptions { ground: false, limits, ..Default::default() };
+            let opts = SimOptions {
+                ground: false,
+                limits,
+                ..Default::default()
+            };
             let mut sim = Sim::new(&m, m.neutral(), vec![0.0; m.nv], vec![], opts).unwrap();
             let mut worst = f64::NEG_INFINITY;
             while sim.t < 2.0 {
@@ -556,9 +620,16 @@ mod tests {
     #[test]
     fn integrator_rejects_bad_steps() {
         let m = humanoid();
-        let bad = SimOptions { dt: 2e-3, ..Default::default() };
+        let bad = SimOptions {
+            dt: 2e-3,
+            ..Default::default()
+        };
         assert!(Sim::new(&m, m.neutral(), vec![0.0; m.nv], vec![], bad).is_err());
-        let bad = SimOptions { dt: 3e-4, control_dt: 1e-3, ..Default::default() };
+        let bad = SimOptions {
+            dt: 3e-4,
+            control_dt: 1e-3,
+            ..Default::default()
+        };
         assert!(Sim::new(&m, m.neutral(), vec![0.0; m.nv], vec![], bad).is_err());
     }
 
@@ -577,7 +648,14 @@ mod tests {
     fn integrator_zero_order_hold_delay_and_seeded_noise() {
         let m = humanoid();
         let run = |delay: bool, noise: Option<Noise>| {
-            let opts = SimOptions { dt: 2.5e-4, control_dt: 1e-3, delay, noise, ground: false, ..Default::default() };
+            let opts = SimOptions {
+                dt: 2.5e-4,
+                control_dt: 1e-3,
+                delay,
+                noise,
+                ground: false,
+                ..Default::default()
+            };
             let mut sim = Sim::new(&m, m.neutral(), vec![0.0; m.nv], vec![], opts).unwrap();
             let mut c = Counter(0.0, vec![]);
             let mut applied = vec![];
@@ -601,7 +679,11 @@ mod tests {
         assert_ne!(s1, s3);
         let q0 = m.neutral();
         assert_eq!(&s1[0][..7], &q0[..7]);
-        let dev = s1[0][7..].iter().zip(&q0[7..]).map(|(a, b)| (a - b).abs()).fold(0.0f64, f64::max);
+        let dev = s1[0][7..]
+            .iter()
+            .zip(&q0[7..])
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0f64, f64::max);
         assert!(dev > 1e-5 && dev < 1e-2, "{dev}");
     }
 }

@@ -11,8 +11,16 @@ use crate::model::Model;
 use std::path::Path;
 
 /// Line colours, in series order.
-pub const PALETTE: [[u8; 3]; 8] =
-    [[31, 119, 180], [214, 39, 40], [44, 160, 44], [255, 127, 14], [148, 103, 189], [140, 86, 75], [227, 119, 194], [127, 127, 127]];
+pub const PALETTE: [[u8; 3]; 8] = [
+    [31, 119, 180],
+    [214, 39, 40],
+    [44, 160, 44],
+    [255, 127, 14],
+    [148, 103, 189],
+    [140, 86, 75],
+    [227, 119, 194],
+    [127, 127, 127],
+];
 
 fn put(px: &mut [u8], w: usize, h: usize, x: i64, y: i64, c: [u8; 3]) {
     if x >= 0 && y >= 0 && (x as usize) < w && (y as usize) < h {
@@ -25,13 +33,26 @@ fn line(px: &mut [u8], w: usize, h: usize, a: (f64, f64), b: (f64, f64), c: [u8;
     let n = ((b.0 - a.0).abs().max((b.1 - a.1).abs()).ceil() as usize).max(1);
     for s in 0..=n {
         let t = s as f64 / n as f64;
-        put(px, w, h, (a.0 + (b.0 - a.0) * t).round() as i64, (a.1 + (b.1 - a.1) * t).round() as i64, c);
+        put(
+            px,
+            w,
+            h,
+            (a.0 + (b.0 - a.0) * t).round() as i64,
+            (a.1 + (b.1 - a.1) * t).round() as i64,
+            c,
+        );
     }
 }
 
 /// A line plot of `series` ((x, y) points, colour) in a `w`×`h` image,
 /// x from `x_range`, y from `y_range` (None: from the data, padded 5 %). Returns the image and the y range used.
-pub fn line_plot(series: &[(Vec<(f64, f64)>, [u8; 3])], w: usize, h: usize, x_range: (f64, f64), y_range: Option<(f64, f64)>) -> ((usize, usize, Vec<u8>), (f64, f64)) {
+pub fn line_plot(
+    series: &[(Vec<(f64, f64)>, [u8; 3])],
+    w: usize,
+    h: usize,
+    x_range: (f64, f64),
+    y_range: Option<(f64, f64)>,
+) -> ((usize, usize, Vec<u8>), (f64, f64)) {
     let (mut lo, mut hi) = y_range.unwrap_or((f64::INFINITY, f64::NEG_INFINITY));
     if y_range.is_none() {
         for (s, _) in series {
@@ -63,13 +84,25 @@ pub fn line_plot(series: &[(Vec<(f64, f64)>, [u8; 3])], w: usize, h: usize, x_ra
         line(&mut px, w, h, (m, ty(0.0)), (w as f64 - m, ty(0.0)), [160, 160, 160]);
     }
     let (x0, x1, y0, y1) = (m, w as f64 - m, m, h as f64 - m);
-    for (a, b) in [((x0, y0), (x1, y0)), ((x1, y0), (x1, y1)), ((x1, y1), (x0, y1)), ((x0, y1), (x0, y0))] {
+    for (a, b) in [
+        ((x0, y0), (x1, y0)),
+        ((x1, y0), (x1, y1)),
+        ((x1, y1), (x0, y1)),
+        ((x0, y1), (x0, y0)),
+    ] {
         line(&mut px, w, h, a, b, [0, 0, 0]);
     }
     for (s, c) in series {
         for p in s.windows(2) {
             if p[0].1.is_finite() && p[1].1.is_finite() {
-                line(&mut px, w, h, (tx(p[0].0), ty(p[0].1.clamp(lo, hi))), (tx(p[1].0), ty(p[1].1.clamp(lo, hi))), *c);
+                line(
+                    &mut px,
+                    w,
+                    h,
+                    (tx(p[0].0), ty(p[0].1.clamp(lo, hi))),
+                    (tx(p[1].0), ty(p[1].1.clamp(lo, hi))),
+                    *c,
+                );
             }
         }
     }
@@ -129,10 +162,15 @@ mod tests {
     /// its colour, inside the box; a PNG round-trips.
     #[test]
     fn plots_line_plot_draws_and_writes() {
-        let s = vec![((0..=10).map(|i| (i as f64 * 0.1, i as f64)).collect::<Vec<_>>(), [255, 0, 0])];
+        let s = vec![(
+            (0..=10).map(|i| (i as f64 * 0.1, i as f64)).collect::<Vec<_>>(),
+            [255, 0, 0],
+        )];
         let ((w, h, px), (lo, hi)) = line_plot(&s, 200, 100, (0.0, 1.0), None);
         assert!(lo < 0.0 && hi > 10.0);
-        let red = |x: usize, y: usize| (y.saturating_sub(2)..(y + 3).min(h)).any(|yy| px[3 * (yy * w + x)..3 * (yy * w + x) + 3] == [255, 0, 0]);
+        let red = |x: usize, y: usize| {
+            (y.saturating_sub(2)..(y + 3).min(h)).any(|yy| px[3 * (yy * w + x)..3 * (yy * w + x) + 3] == [255, 0, 0])
+        };
         assert!(red(12, 88) && red(188, 12) && !red(188, 88));
         let path = std::env::temp_dir().join(format!("tauforge-plot-{}.png", std::process::id()));
         write_png(&path, &(w, h, px.clone())).unwrap();

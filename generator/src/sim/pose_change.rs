@@ -51,7 +51,11 @@ pub struct PoseChange {
 impl PoseChange {
     /// The move from entry `entry` of `c`.
     pub fn prepare(model: &Model, c: &Controller, entry: usize) -> Result<Self, String> {
-        let e = c.schedule.entries.get(entry).ok_or_else(|| format!("no gain-table entry {entry}"))?;
+        let e = c
+            .schedule
+            .entries
+            .get(entry)
+            .ok_or_else(|| format!("no gain-table entry {entry}"))?;
         let frames: Vec<usize> = feet_of(c, e.set)?.iter().map(|f| f.frame).collect();
         let f0 = placements(model, &e.q0, &frames);
         let other = c
@@ -60,28 +64,56 @@ impl PoseChange {
             .iter()
             .enumerate()
             .filter(|(i, x)| *i != entry && x.set == e.set)
-            .max_by(|a, b| (a.1.schedule - e.schedule).abs().total_cmp(&(b.1.schedule - e.schedule).abs()));
+            .max_by(|a, b| {
+                (a.1.schedule - e.schedule)
+                    .abs()
+                    .total_cmp(&(b.1.schedule - e.schedule).abs())
+            });
         let (q1, target_entry, target) = match other {
             Some((i, x)) => (reanchor(model, &x.q0, &e.q0, frames[0]), Some(i), x.pose.clone()),
             None => {
                 let com = com_of(model, &e.q0);
-                let t = Targets { feet: f0.clone(), base_z: Some(e.q0[2] - 0.03), com_xy: Some([com[0], com[1]]), upright: true };
+                let t = Targets {
+                    feet: f0.clone(),
+                    base_z: Some(e.q0[2] - 0.03),
+                    com_xy: Some([com[0], com[1]]),
+                    upright: true,
+                };
                 (solve_pose(model, &e.q0, &t)?, None, format!("{} 3 cm lower", e.pose))
             }
         };
-        let feet_only = |_s: f64| Targets { feet: f0.clone(), base_z: None, com_xy: None, upright: false };
+        let feet_only = |_s: f64| Targets {
+            feet: f0.clone(),
+            base_z: None,
+            com_xy: None,
+            upright: false,
+        };
         let path = path(model, &e.q0, &q1, 50, feet_only)?;
-        Ok(PoseChange { entry, target_entry, target, path })
+        Ok(PoseChange {
+            entry,
+            target_entry,
+            target,
+            path,
+        })
     }
 
     /// The reference at `t`.
-    pub fn reference(&self, model: &Model, c: &Controller, t: f64, id: Option<(&mut Data<f64>, &[crate::engine::contact::Contact])>) -> Result<RefState, String> {
+    pub fn reference(
+        &self,
+        model: &Model,
+        c: &Controller,
+        t: f64,
+        id: Option<(&mut Data<f64>, &[crate::engine::contact::Contact])>,
+    ) -> Result<RefState, String> {
         let (s, sd) = min_jerk(t, SETTLE, MOVE_TIME);
         let (q, dq) = self.path.at(model, s);
         let v: Vec<f64> = dq.iter().map(|x| x * sd).collect();
         let e = &c.schedule.entries[self.entry];
         let (gains, schedule) = match (self.target_entry, &id) {
-            (Some(j), None) => (Gains::Scheduled(e.set as u16), e.schedule + s * (c.schedule.entries[j].schedule - e.schedule)),
+            (Some(j), None) => (
+                Gains::Scheduled(e.set as u16),
+                e.schedule + s * (c.schedule.entries[j].schedule - e.schedule),
+            ),
             _ => (Gains::Fixed(self.entry), 0.0),
         };
         let tau_ff = match id {
@@ -95,7 +127,13 @@ impl PoseChange {
             }
             None => None,
         };
-        Ok(RefState { q, v, schedule, gains, tau_ff })
+        Ok(RefState {
+            q,
+            v,
+            schedule,
+            gains,
+            tau_ff,
+        })
     }
 }
 
@@ -126,7 +164,13 @@ pub struct PoseChangeReport {
 
 /// Runs the move, with the table's τ₀ (`id` false) or the inverse-dynamics
 /// feed-forward.
-pub fn run(model: &Model, c: &Controller, pc: &PoseChange, opts: SimOptions, id: bool) -> Result<PoseChangeReport, SimError> {
+pub fn run(
+    model: &Model,
+    c: &Controller,
+    pc: &PoseChange,
+    opts: SimOptions,
+    id: bool,
+) -> Result<PoseChangeReport, SimError> {
     let e = &c.schedule.entries[pc.entry];
     let feet = feet_of(c, e.set).map_err(SimError::Setup)?;
     let contacts = &c.schedule.set_contacts[e.set];
@@ -136,27 +180,55 @@ pub fn run(model: &Model, c: &Controller, pc: &PoseChange, opts: SimOptions, id:
         &c.schedule,
         0.0,
         opts.control_dt,
-        Box::new(move |t| pc.reference(model, c, t, if id { Some((&mut ws, contacts.as_slice())) } else { None })),
+        Box::new(move |t| {
+            pc.reference(
+                model,
+                c,
+                t,
+                if id { Some((&mut ws, contacts.as_slice())) } else { None },
+            )
+        }),
     );
     let t_end = SETTLE + MOVE_TIME + HOLD_TIME;
     let mut peak = 0.0f64;
     let mut data = Data::<f64>::new(model);
-    let r = run_tracking(model, e.q0.clone(), feet, opts, t_end, &mut pol, |_| vec![false; 2], |sim| {
-        let (qr, _) = pc.path.at(model, min_jerk(sim.t, SETTLE, MOVE_TIME).0);
-        let cr = crate::engine::com::center_of_mass(model, &mut data, &qr);
-        let c = sim.com();
-        peak = peak.max(((c[0] - cr[0]).powi(2) + (c[1] - cr[1]).powi(2) + (c[2] - cr[2]).powi(2)).sqrt());
-    })?;
+    let r = run_tracking(
+        model,
+        e.q0.clone(),
+        feet,
+        opts,
+        t_end,
+        &mut pol,
+        |_| vec![false; 2],
+        |sim| {
+            let (qr, _) = pc.path.at(model, min_jerk(sim.t, SETTLE, MOVE_TIME).0);
+            let cr = crate::engine::com::center_of_mass(model, &mut data, &qr);
+            let c = sim.com();
+            peak = peak.max(((c[0] - cr[0]).powi(2) + (c[1] - cr[1]).powi(2) + (c[2] - cr[2]).powi(2)).sqrt());
+        },
+    )?;
     let mut sim = r.sim;
-    let q1 = pc.path.q.last().ok_or_else(|| SimError::Setup(format!("pose change to \"{}\": empty reference path", pc.target)))?;
+    let q1 = pc
+        .path
+        .q
+        .last()
+        .ok_or_else(|| SimError::Setup(format!("pose change to \"{}\": empty reference path", pc.target)))?;
     let c1 = com_of(model, q1);
     let c = sim.com();
     let final_com_error = ((c[0] - c1[0]).powi(2) + (c[1] - c1[1]).powi(2) + (c[2] - c1[2]).powi(2)).sqrt();
-    let final_joint_error = sim.q[7..].iter().zip(&q1[7..]).fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+    let final_joint_error = sim.q[7..]
+        .iter()
+        .zip(&q1[7..])
+        .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
     let final_joint_rate = sim.v[6..].iter().fold(0.0f64, |a, x| a.max(x.abs()));
     Ok(PoseChangeReport {
         target: pc.target.clone(),
-        controller: if id { "fixed K, ID feed-forward" } else { "table (scheduled K, τ₀)" }.into(),
+        controller: if id {
+            "fixed K, ID feed-forward"
+        } else {
+            "table (scheduled K, τ₀)"
+        }
+        .into(),
         reached: r.fall.is_none() && final_com_error < COM_TOL && final_joint_rate < JOINT_RATE_TOL,
         fall: r.fall.map(|(t, s)| (t - SETTLE, s)),
         peak_com_error: peak,

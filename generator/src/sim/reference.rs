@@ -23,7 +23,7 @@
 
 use crate::engine::com::center_of_mass;
 use crate::engine::configuration::{difference, integrate, log_so3};
-use crate::engine::kinematics::{frame_placement, forward_kinematics};
+use crate::engine::kinematics::{forward_kinematics, frame_placement};
 use crate::engine::spatial::{mul_mtm, quat_to_rot, Se3};
 use crate::engine::Data;
 use crate::model::{JointKind, Model};
@@ -120,7 +120,10 @@ pub fn solve_pose(model: &Model, start: &[f64], t: &Targets) -> Result<Vec<f64>,
         for i in 0..m {
             a[(i, i)] += 1e-10;
         }
-        let y = a.cholesky().ok_or("IK: singular Jacobian")?.solve(&(-DVector::from_vec(r)));
+        let y = a
+            .cholesky()
+            .ok_or("IK: singular Jacobian")?
+            .solve(&(-DVector::from_vec(r)));
         let d = j.transpose() * y;
         q = integrate(model, &q, d.as_slice());
         for &(iq, iv, lo, hi) in &limits {
@@ -131,7 +134,9 @@ pub fn solve_pose(model: &Model, start: &[f64], t: &Targets) -> Result<Vec<f64>,
             }
         }
     }
-    Err(format!("IK did not converge: residual {last:.2e} left (joint limits or an unreachable target)"))
+    Err(format!(
+        "IK did not converge: residual {last:.2e} left (joint limits or an unreachable target)"
+    ))
 }
 
 /// A one-parameter family of reference poses on a uniform grid.
@@ -148,7 +153,14 @@ pub struct PoseFamily {
 impl PoseFamily {
     /// Solves the family on `n` + 1 grid points from `s0` to `s1` by
     /// continuation from `start`, with `targets(s)` at each point.
-    pub fn solve(model: &Model, start: &[f64], s0: f64, s1: f64, n: usize, mut targets: impl FnMut(f64) -> Targets) -> Result<Self, String> {
+    pub fn solve(
+        model: &Model,
+        start: &[f64],
+        s0: f64,
+        s1: f64,
+        n: usize,
+        mut targets: impl FnMut(f64) -> Targets,
+    ) -> Result<Self, String> {
         let ds = (s1 - s0) / n as f64;
         let mut q = Vec::with_capacity(n + 1);
         let mut prev = start.to_vec();
@@ -176,7 +188,10 @@ impl PoseFamily {
         let u = x - i as f64;
         let d = difference(model, &self.q[i], &self.q[i + 1]);
         let step: Vec<f64> = d.iter().map(|y| u * y).collect();
-        (integrate(model, &self.q[i], &step), d.iter().map(|y| y / self.ds).collect())
+        (
+            integrate(model, &self.q[i], &step),
+            d.iter().map(|y| y / self.ds).collect(),
+        )
     }
 }
 
@@ -195,7 +210,11 @@ impl PoseFamily {
 pub fn min_jerk(t: f64, t0: f64, period: f64) -> (f64, f64) {
     let u = ((t - t0) / period).clamp(0.0, 1.0);
     let s = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
-    let ds = if (t - t0) / period > 0.0 && (t - t0) / period < 1.0 { 30.0 * u * u * (1.0 - u) * (1.0 - u) / period } else { 0.0 };
+    let ds = if (t - t0) / period > 0.0 && (t - t0) / period < 1.0 {
+        30.0 * u * u * (1.0 - u) * (1.0 - u) / period
+    } else {
+        0.0
+    };
     (s, ds)
 }
 
@@ -203,7 +222,13 @@ pub fn min_jerk(t: f64, t0: f64, period: f64) -> (f64, f64) {
 /// interpolation q_a ⊕ s·(q_b ⊖ q_a), each point projected by [`solve_pose`]
 /// onto `targets(s)` (minimum-norm correction from the interpolation, not
 /// continuation, so the path stays near the straight line).
-pub fn path(model: &Model, qa: &[f64], qb: &[f64], n: usize, mut targets: impl FnMut(f64) -> Targets) -> Result<PoseFamily, String> {
+pub fn path(
+    model: &Model,
+    qa: &[f64],
+    qb: &[f64],
+    n: usize,
+    mut targets: impl FnMut(f64) -> Targets,
+) -> Result<PoseFamily, String> {
     let d = difference(model, qa, qb);
     let mut q = Vec::with_capacity(n + 1);
     for i in 0..=n {
@@ -211,7 +236,11 @@ pub fn path(model: &Model, qa: &[f64], qb: &[f64], n: usize, mut targets: impl F
         let guess = integrate(model, qa, &d.iter().map(|x| s * x).collect::<Vec<_>>());
         q.push(solve_pose(model, &guess, &targets(s)).map_err(|e| format!("path point s = {s:.3}: {e}"))?);
     }
-    Ok(PoseFamily { s0: 0.0, ds: 1.0 / n as f64, q })
+    Ok(PoseFamily {
+        s0: 0.0,
+        ds: 1.0 / n as f64,
+        q,
+    })
 }
 
 /// The world placements of `frames` at `q`.
@@ -253,19 +282,32 @@ mod tests {
     fn reference_squat_family_keeps_feet_com_and_limits() {
         let (model, c) = setup();
         let e = &c.schedule.entries[0];
-        let feet: Vec<usize> = crate::sim::scenario::feet_of(c, e.set).unwrap().iter().map(|f| f.frame).collect();
+        let feet: Vec<usize> = crate::sim::scenario::feet_of(c, e.set)
+            .unwrap()
+            .iter()
+            .map(|f| f.frame)
+            .collect();
         let f0 = placements(model, &e.q0, &feet);
         let com0 = com_of(model, &e.q0);
         let z0 = e.q0[2];
         let seed = reanchor(model, &c.schedule.entries[1].q0, &e.q0, feet[0]);
-        let t = |d: f64| Targets { feet: f0.clone(), base_z: Some(z0 - d), com_xy: Some([com0[0], com0[1]]), upright: true };
+        let t = |d: f64| Targets {
+            feet: f0.clone(),
+            base_z: Some(z0 - d),
+            com_xy: Some([com0[0], com0[1]]),
+            upright: true,
+        };
         let fam = PoseFamily::solve(model, &seed, 0.01, 0.11, 40, t).unwrap();
         let mut data = Data::<f64>::new(model);
         for (i, q) in fam.q.iter().enumerate() {
             let r = residual(model, &mut data, q, &t(0.01 + 0.0025 * i as f64));
             assert!(r.iter().all(|x| x.abs() < 1e-9), "pose {i}: {r:?}");
             for &(iq, _, lo, hi) in &position_limits(model) {
-                assert!(q[iq] >= lo && q[iq] <= hi, "pose {i} joint at q[{iq}] = {} outside [{lo}, {hi}]", q[iq]);
+                assert!(
+                    q[iq] >= lo && q[iq] <= hi,
+                    "pose {i} joint at q[{iq}] = {} outside [{lo}, {hi}]",
+                    q[iq]
+                );
             }
         }
         let (qa, _) = fam.at(model, 0.01 + 0.0025 * 7.0);
@@ -275,8 +317,14 @@ mod tests {
         let (q2, _) = fam.at(model, s + 1e-7);
         let fd = difference(model, &q1, &q2);
         for k in 0..model.nv {
-            assert!((fd[k] / 1e-7 - dq[k]).abs() < 1e-5 * (1.0 + dq[k].abs()), "coordinate {k}");
+            assert!(
+                (fd[k] / 1e-7 - dq[k]).abs() < 1e-5 * (1.0 + dq[k].abs()),
+                "coordinate {k}"
+            );
         }
-        println!("squat family: base pitch at 11 cm {:.3} rad", log_so3(&quat_to_rot(fam.q[40][3], fam.q[40][4], fam.q[40][5], fam.q[40][6]))[1]);
+        println!(
+            "squat family: base pitch at 11 cm {:.3} rad",
+            log_so3(&quat_to_rot(fam.q[40][3], fam.q[40][4], fam.q[40][5], fam.q[40][6]))[1]
+        );
     }
 }

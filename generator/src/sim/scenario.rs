@@ -79,10 +79,38 @@ const RIGHT_SHOULDER: &[&str] = &["r_shoulder_pitch_link", "arm_right_1_link"];
 /// x forward, z up; humanoid38's trunk is ≈ 0.44 m tall and ≈ 0.2 m deep)
 /// and at the right shoulder joint, by the link names in [`Scenario::links`].
 pub const SCENARIOS: &[Scenario] = &[
-    Scenario { name: "push-back", links: TORSO, point: [-0.1, 0.0, 0.3], direction: [1.0, 0.0, 0.0], force: 200.0, duration: 0.1 },
-    Scenario { name: "push-back-150", links: TORSO, point: [-0.1, 0.0, 0.3], direction: [1.0, 0.0, 0.0], force: 150.0, duration: 0.1 },
-    Scenario { name: "push-front", links: TORSO, point: [0.1, 0.0, 0.3], direction: [-1.0, 0.0, 0.0], force: 150.0, duration: 0.1 },
-    Scenario { name: "push-side", links: TORSO, point: [0.0, 0.15, 0.3], direction: [0.0, -1.0, 0.0], force: 150.0, duration: 0.1 },
+    Scenario {
+        name: "push-back",
+        links: TORSO,
+        point: [-0.1, 0.0, 0.3],
+        direction: [1.0, 0.0, 0.0],
+        force: 200.0,
+        duration: 0.1,
+    },
+    Scenario {
+        name: "push-back-150",
+        links: TORSO,
+        point: [-0.1, 0.0, 0.3],
+        direction: [1.0, 0.0, 0.0],
+        force: 150.0,
+        duration: 0.1,
+    },
+    Scenario {
+        name: "push-front",
+        links: TORSO,
+        point: [0.1, 0.0, 0.3],
+        direction: [-1.0, 0.0, 0.0],
+        force: 150.0,
+        duration: 0.1,
+    },
+    Scenario {
+        name: "push-side",
+        links: TORSO,
+        point: [0.0, 0.15, 0.3],
+        direction: [0.0, -1.0, 0.0],
+        force: 150.0,
+        duration: 0.1,
+    },
     Scenario {
         name: "push-shoulder",
         links: RIGHT_SHOULDER,
@@ -152,14 +180,26 @@ pub struct RunReport {
 /// The sole frames and corners of the contacts of `set`, from the
 /// controller's resolved contacts.
 pub fn feet_of(c: &crate::config::Controller, set: usize) -> Result<Vec<Foot>, String> {
-    let idx = &c.resolved.sets.get(set).ok_or_else(|| format!("no contact set {set}"))?.1;
+    let idx = &c
+        .resolved
+        .sets
+        .get(set)
+        .ok_or_else(|| format!("no contact set {set}"))?
+        .1;
     idx.iter()
         .map(|&i| {
             let rc = &c.resolved.contacts[i];
             if rc.corners.len() < 3 {
-                return Err(format!("contact \"{}\": the simulator needs its sole corners ([[contacts]] corners)", rc.name));
+                return Err(format!(
+                    "contact \"{}\": the simulator needs its sole corners ([[contacts]] corners)",
+                    rc.name
+                ));
             }
-            Ok(Foot { name: rc.name.clone(), frame: rc.contact.frame(), corners: rc.corners.clone() })
+            Ok(Foot {
+                name: rc.name.clone(),
+                frame: rc.contact.frame(),
+                corners: rc.corners.clone(),
+            })
         })
         .collect()
 }
@@ -168,7 +208,9 @@ pub fn feet_of(c: &crate::config::Controller, set: usize) -> Result<Vec<Foot>, S
 /// `poly` (any orientation): positive inside.
 pub fn polygon_margin(poly: &[[f64; 2]], p: [f64; 2]) -> f64 {
     let n = poly.len();
-    let c = poly.iter().fold([0.0, 0.0], |a, x| [a[0] + x[0] / n as f64, a[1] + x[1] / n as f64]);
+    let c = poly
+        .iter()
+        .fold([0.0, 0.0], |a, x| [a[0] + x[0] / n as f64, a[1] + x[1] / n as f64]);
     let mut m = f64::INFINITY;
     for i in 0..n {
         let (a, b) = (poly[i], poly[(i + 1) % n]);
@@ -198,7 +240,11 @@ pub fn convex_hull(points: &[[f64; 2]]) -> Vec<[f64; 2]> {
     let mut h: Vec<[f64; 2]> = Vec::new();
     for pass in 0..2 {
         let start = h.len();
-        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 { Box::new(p.iter()) } else { Box::new(p.iter().rev()) };
+        let iter: Box<dyn Iterator<Item = &[f64; 2]>> = if pass == 0 {
+            Box::new(p.iter())
+        } else {
+            Box::new(p.iter().rev())
+        };
         for &x in iter {
             while h.len() >= start + 2 && cross(h[h.len() - 2], h[h.len() - 1], x) <= 0.0 {
                 h.pop();
@@ -231,11 +277,14 @@ pub fn capture_bound(model: &Model, q0: &[f64], feet: &[Foot], direction: [f64; 
     let c = center_of_mass(model, &mut data, q0);
     let mass = data.mass;
     frames_forward_kinematics(model, &mut data, q0);
-    let pts: Vec<[f64; 2]> =
-        feet.iter().flat_map(|f| f.corners.iter().map(move |k| (f.frame, *k))).map(|(fr, k)| {
+    let pts: Vec<[f64; 2]> = feet
+        .iter()
+        .flat_map(|f| f.corners.iter().map(move |k| (f.frame, *k)))
+        .map(|(fr, k)| {
             let p = data.o_m_f[fr].act_point(&k);
             [p[0], p[1]]
-        }).collect();
+        })
+        .collect();
     let hull = convex_hull(&pts);
     let g = (model.gravity[0].powi(2) + model.gravity[1].powi(2) + model.gravity[2].powi(2)).sqrt();
     // Height above the ground plane z = 0 of the simulator.
@@ -258,7 +307,12 @@ pub fn capture_bound(model: &Model, q0: &[f64], feet: &[Foot], direction: [f64; 
             d = d.min(s);
         }
     }
-    CaptureBound { impulse: mass * omega * d, mass, omega, d }
+    CaptureBound {
+        impulse: mass * omega * d,
+        mass,
+        omega,
+        d,
+    }
 }
 
 /// The fall rules of the module doc, checked step by step against the
@@ -286,7 +340,13 @@ impl FallDetector {
     /// From sole origins, polygons and the weight.
     pub fn from_parts(soles0: Vec<[f64; 3]>, polygons: Vec<Vec<[f64; 2]>>, weight: f64) -> Self {
         let n = soles0.len();
-        FallDetector { soles0, polygons, weight, swing: vec![false; n], edge_since: vec![None; n] }
+        FallDetector {
+            soles0,
+            polygons,
+            weight,
+            swing: vec![false; n],
+            edge_since: vec![None; n],
+        }
     }
 
     /// The reason of a fall at this step, if any.
@@ -303,10 +363,19 @@ impl FallDetector {
                 self.edge_since[fi] = None;
                 continue;
             }
-            let d = [sole.trans[0] - self.soles0[fi][0], sole.trans[1] - self.soles0[fi][1], sole.trans[2] - self.soles0[fi][2]];
+            let d = [
+                sole.trans[0] - self.soles0[fi][0],
+                sole.trans[1] - self.soles0[fi][1],
+                sole.trans[2] - self.soles0[fi][2],
+            ];
             let slide = (d[0] * d[0] + d[1] * d[1]).sqrt();
             if d[2] > FOOT_MOTION || slide > FOOT_MOTION {
-                return Some(format!("{} lifted {:.1} mm / slid {:.1} mm", sim.feet[fi].name, d[2] * 1e3, slide * 1e3));
+                return Some(format!(
+                    "{} lifted {:.1} mm / slid {:.1} mm",
+                    sim.feet[fi].name,
+                    d[2] * 1e3,
+                    slide * 1e3
+                ));
             }
             let fs = &sim.info.forces[fi];
             let total: f64 = fs.iter().map(|f| f[2]).sum();
@@ -324,7 +393,11 @@ impl FallDetector {
             match (on_edge, self.edge_since[fi]) {
                 (true, None) => self.edge_since[fi] = Some(t),
                 (true, Some(t1)) if t - t1 > EDGE_TIME => {
-                    return Some(format!("CoP on the edge of {} for > {} ms", sim.feet[fi].name, EDGE_TIME * 1e3));
+                    return Some(format!(
+                        "CoP on the edge of {} for > {} ms",
+                        sim.feet[fi].name,
+                        EDGE_TIME * 1e3
+                    ));
                 }
                 (false, _) => self.edge_since[fi] = None,
                 _ => {}
@@ -358,18 +431,36 @@ pub struct Bench<'m> {
 
 impl<'m> Bench<'m> {
     /// Starts at q₀ at rest and settles for [`SETTLE`] under `policy`.
-    pub fn new(model: &'m Model, q0: &[f64], feet: Vec<Foot>, opts: SimOptions, policy: SimPolicy<'m>) -> Result<Self, SimError> {
+    pub fn new(
+        model: &'m Model,
+        q0: &[f64],
+        feet: Vec<Foot>,
+        opts: SimOptions,
+        policy: SimPolicy<'m>,
+    ) -> Result<Self, SimError> {
         let t0 = std::time::Instant::now();
         let mut data = Data::<f64>::new(model);
         let com_nominal = center_of_mass(model, &mut data, q0);
         let weight = data.mass * (model.gravity[2].abs());
         frames_forward_kinematics(model, &mut data, q0);
         let soles0 = feet.iter().map(|f| data.o_m_f[f.frame].trans).collect();
-        let polygons = feet.iter().map(|f| f.corners.iter().map(|c| [c[0], c[1]]).collect()).collect();
+        let polygons = feet
+            .iter()
+            .map(|f| f.corners.iter().map(|c| [c[0], c[1]]).collect())
+            .collect();
         let mut sim = Sim::new(model, q0.to_vec(), vec![0.0; model.nv], feet, opts)?;
         let mut pol = policy.clone();
         sim.run_until(SETTLE, &mut pol, |_| true)?;
-        Ok(Bench { sim, policy, com_nominal, soles0, polygons, weight, settle_wall: t0.elapsed().as_secs_f64(), sim_q0: q0.to_vec() })
+        Ok(Bench {
+            sim,
+            policy,
+            com_nominal,
+            soles0,
+            polygons,
+            weight,
+            settle_wall: t0.elapsed().as_secs_f64(),
+            sim_q0: q0.to_vec(),
+        })
     }
 
     /// Pushes with scenario `s` at `force` N (its direction, point,
@@ -378,9 +469,12 @@ impl<'m> Bench<'m> {
         let t0 = std::time::Instant::now();
         let mut sim = self.sim.clone();
         let model = sim.model();
-        let frame = s
-            .frame(model)
-            .ok_or_else(|| SimError::Setup(format!("scenario {}: the robot has none of the links {:?}", s.name, s.links)))?;
+        let frame = s.frame(model).ok_or_else(|| {
+            SimError::Setup(format!(
+                "scenario {}: the robot has none of the links {:?}",
+                s.name, s.links
+            ))
+        })?;
         let start = sim.t;
         sim.pushes.push(Push {
             frame,
@@ -397,7 +491,9 @@ impl<'m> Bench<'m> {
         let mut frames = Vec::new();
         let end = start + s.duration + RECOVERY_WINDOW;
         let nominal = self.com_nominal;
-        let err = |c: [f64; 3]| ((c[0] - nominal[0]).powi(2) + (c[1] - nominal[1]).powi(2) + (c[2] - nominal[2]).powi(2)).sqrt();
+        let err = |c: [f64; 3]| {
+            ((c[0] - nominal[0]).powi(2) + (c[1] - nominal[1]).powi(2) + (c[2] - nominal[2]).powi(2)).sqrt()
+        };
         let mut k = 0u64;
         let every = (sim.opts.control_dt / sim.opts.dt).round().max(1.0) as u64;
         let mut check = |sim: &Sim<'m>| -> bool {
@@ -421,7 +517,12 @@ impl<'m> Bench<'m> {
                 trace.push((sim.t - start, e));
                 if k % (10 * every) == 0 {
                     let q0 = &self.sim_q0;
-                    frames.push((sim.t - start, sim.q.clone(), sim.q[7..].iter().zip(&q0[7..]).map(|(a, b)| a - b).collect(), sim.tau.clone()));
+                    frames.push((
+                        sim.t - start,
+                        sim.q.clone(),
+                        sim.q[7..].iter().zip(&q0[7..]).map(|(a, b)| a - b).collect(),
+                        sim.tau.clone(),
+                    ));
                 }
             }
         }
@@ -431,9 +532,20 @@ impl<'m> Bench<'m> {
         let outcome = match fall {
             Some((t, reason)) => Outcome::Fall { t, reason },
             None if final_err < COM_TOL && joint_rate < JOINT_RATE_TOL => Outcome::Recovered,
-            None => Outcome::NotRecovered { com_error: final_err, joint_rate },
+            None => Outcome::NotRecovered {
+                com_error: final_err,
+                joint_rate,
+            },
         };
-        Ok(RunReport { outcome, peak_com_error: peak, final_com_error: final_err, sim_time: sim.t, wall_time: t0.elapsed().as_secs_f64(), com_trace: trace, frames })
+        Ok(RunReport {
+            outcome,
+            peak_com_error: peak,
+            final_com_error: final_err,
+            sim_time: sim.t,
+            wall_time: t0.elapsed().as_secs_f64(),
+            com_trace: trace,
+            frames,
+        })
     }
 
     /// The largest force (N) at the scenario's duration whose push is
@@ -506,7 +618,17 @@ pub(crate) mod tests {
         let e = &c.schedule.entries[0];
         let feet = feet_of(c, e.set).unwrap();
         let pol = crate::sim::controllers::policy(model, c, name, &e.pose).unwrap();
-        Bench::new(model, &e.q0, feet, SimOptions { dt, ..Default::default() }, pol).unwrap()
+        Bench::new(
+            model,
+            &e.q0,
+            feet,
+            SimOptions {
+                dt,
+                ..Default::default()
+            },
+            pol,
+        )
+        .unwrap()
     }
 
     #[test]
@@ -544,7 +666,11 @@ pub(crate) mod tests {
             let mut data = Data::<f64>::new(model);
             frames_forward_kinematics(model, &mut data, &e.q0);
             let soles0 = sim.feet.iter().map(|f| data.o_m_f[f.frame].trans).collect();
-            let polygons = sim.feet.iter().map(|f| f.corners.iter().map(|k| [k[0], k[1]]).collect()).collect();
+            let polygons = sim
+                .feet
+                .iter()
+                .map(|f| f.corners.iter().map(|k| [k[0], k[1]]).collect())
+                .collect();
             let mut det = FallDetector::from_parts(soles0, polygons, data.mass * model.gravity[2].abs());
             let mut fall = None;
             while sim.t < 2.0 {
@@ -560,9 +686,21 @@ pub(crate) mod tests {
             let cc = sim.com();
             let drift = ((cc[0] - c0[0]).powi(2) + (cc[1] - c0[1]).powi(2) + (cc[2] - c0[2]).powi(2)).sqrt();
             let rate = sim.v[6..].iter().fold(0.0f64, |a, x| a.max(x.abs()));
-            println!("{}: {:?}, CoM drift {:.4} mm, ‖θ̇‖∞ {:.2e} rad/s", e.pose, fall, drift * 1e3, rate);
+            println!(
+                "{}: {:?}, CoM drift {:.4} mm, ‖θ̇‖∞ {:.2e} rad/s",
+                e.pose,
+                fall,
+                drift * 1e3,
+                rate
+            );
             if fall.is_some() || drift > 1e-3 || rate > JOINT_RATE_TOL {
-                bad.push(format!("{}: {:?}, drift {:.3} mm, rate {:.3}", e.pose, fall, drift * 1e3, rate));
+                bad.push(format!(
+                    "{}: {:?}, drift {:.3} mm, rate {:.3}",
+                    e.pose,
+                    fall,
+                    drift * 1e3,
+                    rate
+                ));
             }
         }
         assert!(bad.is_empty(), "{bad:?}");

@@ -29,13 +29,13 @@
 //! z − z_ref, and RMS of the base position error ‖p − p_ref‖. Falls are the
 //! push scenarios' rules.
 
+use super::feedforward::inverse_dynamics_feedforward;
 use super::integrator::{Foot, Sim, SimError, SimOptions};
 use super::reference::{com_of, placements, reanchor, PoseFamily, Targets};
 use super::scenario::{FallDetector, SETTLE};
-use super::feedforward::inverse_dynamics_feedforward;
 use super::tracking::{Gains, RefState, Tracking};
-use crate::engine::contact::Contact;
 use crate::config::Controller;
+use crate::engine::contact::Contact;
 use crate::engine::Data;
 use crate::model::Model;
 use serde::Serialize;
@@ -88,7 +88,11 @@ impl Squat {
     /// Solves the reference family about table entry `entry` of `c`, for
     /// a sinusoid of `amplitude` (m; [`SQUAT_AMPLITUDE`] is the issue's).
     pub fn prepare(model: &Model, c: &Controller, entry: usize, amplitude: f64) -> Result<Self, String> {
-        let e = c.schedule.entries.get(entry).ok_or_else(|| format!("no gain-table entry {entry}"))?;
+        let e = c
+            .schedule
+            .entries
+            .get(entry)
+            .ok_or_else(|| format!("no gain-table entry {entry}"))?;
         let feet = super::scenario::feet_of(c, e.set)?;
         let frames: Vec<usize> = feet.iter().map(|f| f.frame).collect();
         let f0 = placements(model, &e.q0, &frames);
@@ -113,21 +117,52 @@ impl Squat {
             .min_by(|a, b| (a.0 - SQUAT_TOP).abs().total_cmp(&(b.0 - SQUAT_TOP).abs()))
             .map(|p| p.2.clone())
             .unwrap_or_else(|| e.q0.clone());
-        let targets = |d: f64| Targets { feet: f0.clone(), base_z: Some(z0 - d), com_xy: Some([com0[0], com0[1]]), upright: true };
-        let family = PoseFamily::solve(model, &seed, SQUAT_TOP, SQUAT_TOP + 2.0 * amplitude, (4000.0 * amplitude).ceil().max(4.0) as usize, targets)?;
-        Ok(Squat { family, entry, set: e.set as u16, schedule: poses.iter().map(|p| (p.0, p.1)).collect(), feet, amplitude })
+        let targets = |d: f64| Targets {
+            feet: f0.clone(),
+            base_z: Some(z0 - d),
+            com_xy: Some([com0[0], com0[1]]),
+            upright: true,
+        };
+        let family = PoseFamily::solve(
+            model,
+            &seed,
+            SQUAT_TOP,
+            SQUAT_TOP + 2.0 * amplitude,
+            (4000.0 * amplitude).ceil().max(4.0) as usize,
+            targets,
+        )?;
+        Ok(Squat {
+            family,
+            entry,
+            set: e.set as u16,
+            schedule: poses.iter().map(|p| (p.0, p.1)).collect(),
+            feet,
+            amplitude,
+        })
     }
 
     /// The reference at time `t` for a squat at `f` Hz starting at `ts`;
     /// with `ff` (a workspace and the set's contacts) its inverse-dynamics
     /// feed-forward.
-    pub fn reference(&self, model: &Model, f: f64, ts: f64, t: f64, gains: SquatGains, ff: Option<(&mut Data<f64>, &[Contact])>) -> Result<RefState, String> {
+    pub fn reference(
+        &self,
+        model: &Model,
+        f: f64,
+        ts: f64,
+        t: f64,
+        gains: SquatGains,
+        ff: Option<(&mut Data<f64>, &[Contact])>,
+    ) -> Result<RefState, String> {
         let w = 2.0 * core::f64::consts::PI * f;
         let (d, dd, ddd) = if t < ts {
             (SQUAT_TOP, 0.0, 0.0)
         } else {
             let p = w * (t - ts);
-            (SQUAT_TOP + self.amplitude * (1.0 - p.cos()), self.amplitude * w * p.sin(), self.amplitude * w * w * p.cos())
+            (
+                SQUAT_TOP + self.amplitude * (1.0 - p.cos()),
+                self.amplitude * w * p.sin(),
+                self.amplitude * w * w * p.cos(),
+            )
         };
         let (q, dq) = self.family.at(model, d);
         let v: Vec<f64> = dq.iter().map(|x| x * dd).collect();
@@ -143,7 +178,11 @@ impl Squat {
             q,
             v,
             schedule: interpolate(&self.schedule, d),
-            gains: if gains == SquatGains::Scheduled { Gains::Scheduled(self.set) } else { Gains::Fixed(self.entry) },
+            gains: if gains == SquatGains::Scheduled {
+                Gains::Scheduled(self.set)
+            } else {
+                Gains::Fixed(self.entry)
+            },
             tau_ff,
         })
     }
@@ -163,7 +202,11 @@ pub enum SquatGains {
 
 impl SquatGains {
     /// All, in report order.
-    pub const ALL: [SquatGains; 3] = [SquatGains::Fixed, SquatGains::Scheduled, SquatGains::FixedInverseDynamics];
+    pub const ALL: [SquatGains; 3] = [
+        SquatGains::Fixed,
+        SquatGains::Scheduled,
+        SquatGains::FixedInverseDynamics,
+    ];
 
     /// Report name.
     pub fn name(self) -> &'static str {
@@ -206,7 +249,14 @@ pub struct SquatReport {
 }
 
 /// Runs the squat at `f` Hz.
-pub fn run(model: &Model, c: &Controller, sq: &Squat, opts: SimOptions, f: f64, gains: SquatGains) -> Result<SquatReport, SimError> {
+pub fn run(
+    model: &Model,
+    c: &Controller,
+    sq: &Squat,
+    opts: SimOptions,
+    f: f64,
+    gains: SquatGains,
+) -> Result<SquatReport, SimError> {
     let t_wall = std::time::Instant::now();
     let ts = SETTLE;
     let periods = (5.0 * f).ceil().max(2.0);
@@ -215,8 +265,15 @@ pub fn run(model: &Model, c: &Controller, sq: &Squat, opts: SimOptions, f: f64, 
     let mut data = Data::<f64>::new(model);
     let _ = crate::engine::com::center_of_mass(model, &mut data, &q0);
     let weight = data.mass * model.gravity[2].abs();
-    let soles0 = placements(model, &q0, &sq.feet.iter().map(|x| x.frame).collect::<Vec<_>>()).iter().map(|p| p.1.trans).collect();
-    let polygons = sq.feet.iter().map(|x| x.corners.iter().map(|k| [k[0], k[1]]).collect()).collect();
+    let soles0 = placements(model, &q0, &sq.feet.iter().map(|x| x.frame).collect::<Vec<_>>())
+        .iter()
+        .map(|p| p.1.trans)
+        .collect();
+    let polygons = sq
+        .feet
+        .iter()
+        .map(|x| x.corners.iter().map(|k| [k[0], k[1]]).collect())
+        .collect();
     let mut det = FallDetector::from_parts(soles0, polygons, weight);
     let mut sim = Sim::new(model, q0, vec![0.0; model.nv], sq.feet.clone(), opts)?;
     let contacts: &[Contact] = &c.schedule.set_contacts[sq.set as usize];
@@ -245,7 +302,9 @@ pub fn run(model: &Model, c: &Controller, sq: &Squat, opts: SimOptions, f: f64, 
         if sim.t < ts || k % every != 0 {
             continue;
         }
-        let r = sq.reference(model, f, ts, sim.t, gains, None).map_err(SimError::Setup)?;
+        let r = sq
+            .reference(model, f, ts, sim.t, gains, None)
+            .map_err(SimError::Setup)?;
         let ez = sim.q[2] - r.q[2];
         let eb = (0..3).map(|i| (sim.q[i] - r.q[i]).powi(2)).sum::<f64>();
         n += 1;
@@ -270,7 +329,12 @@ pub fn run(model: &Model, c: &Controller, sq: &Squat, opts: SimOptions, f: f64, 
         peak_z: peak,
         rms_base: (sb / n).sqrt(),
         peak_effort_ratio: eff,
-        peak_effort_joint: model.bodies.iter().find(|b| b.idx_v == 6 + eff_joint && b.mimic.is_none()).map(|b| b.joint_name.clone()).unwrap_or_default(),
+        peak_effort_joint: model
+            .bodies
+            .iter()
+            .find(|b| b.idx_v == 6 + eff_joint && b.mimic.is_none())
+            .map(|b| b.joint_name.clone())
+            .unwrap_or_default(),
         sim_time: sim.t,
         wall_time: t_wall.elapsed().as_secs_f64(),
         trace,
@@ -309,7 +373,11 @@ mod tests {
             );
             if g == SquatGains::FixedInverseDynamics {
                 assert!(r.fall.is_none(), "{:?}", r.fall);
-                assert!(r.rms_z.is_finite() && r.rms_z < SQUAT_BOUND, "RMS {:.2} mm", r.rms_z * 1e3);
+                assert!(
+                    r.rms_z.is_finite() && r.rms_z < SQUAT_BOUND,
+                    "RMS {:.2} mm",
+                    r.rms_z * 1e3
+                );
                 assert!(r.trace.len() > 4900, "{} samples", r.trace.len());
             }
         }

@@ -75,14 +75,45 @@ pub struct Tracking<'m> {
 
 impl<'m> Tracking<'m> {
     /// The gain table of `c` (designed for `model`) tracking `reference`.
-    pub fn new(model: &Model, s: &crate::control::schedule::GainSchedule, t0: f64, control_dt: f64, reference: Box<dyn FnMut(f64) -> Result<RefState, String> + 'm>) -> Self {
-        Tracking { law: EngineController::new(model, s), reference, t0, control_dt, ticks: 0, last: None }
+    pub fn new(
+        model: &Model,
+        s: &crate::control::schedule::GainSchedule,
+        t0: f64,
+        control_dt: f64,
+        reference: Box<dyn FnMut(f64) -> Result<RefState, String> + 'm>,
+    ) -> Self {
+        Tracking {
+            law: EngineController::new(model, s),
+            reference,
+            t0,
+            control_dt,
+            ticks: 0,
+            last: None,
+        }
     }
 
-    fn one(&self, k: usize, r: &RefState, q: &[f64], verr: &[f64], scratch: &mut [f64], out: &mut [f64]) -> Result<(), String> {
-        let e = self.law.entries.get(k).ok_or_else(|| format!("no gain-table entry {k}"))?;
+    fn one(
+        &self,
+        k: usize,
+        r: &RefState,
+        q: &[f64],
+        verr: &[f64],
+        scratch: &mut [f64],
+        out: &mut [f64],
+    ) -> Result<(), String> {
+        let e = self
+            .law
+            .entries
+            .get(k)
+            .ok_or_else(|| format!("no gain-table entry {k}"))?;
         let tau0 = r.tau_ff.as_deref().unwrap_or(&e.tau0);
-        let g = GainEntry { set: e.set, schedule: e.schedule, q0: &r.q, tau0, k: &e.k };
+        let g = GainEntry {
+            set: e.set,
+            schedule: e.schedule,
+            q0: &r.q,
+            tau0,
+            k: &e.k,
+        };
         law(&g, &self.law.layout, q, verr, scratch, out).map_err(|e| format!("{e:?}"))
     }
 }
@@ -152,8 +183,14 @@ pub fn run_tracking<'m>(
     let mut data = crate::engine::Data::<f64>::new(model);
     let _ = crate::engine::com::center_of_mass(model, &mut data, &q0);
     let weight = data.mass * model.gravity[2].abs();
-    let soles0 = placements(model, &q0, &feet.iter().map(|x| x.frame).collect::<Vec<_>>()).iter().map(|p| p.1.trans).collect();
-    let polygons = feet.iter().map(|x| x.corners.iter().map(|k| [k[0], k[1]]).collect()).collect();
+    let soles0 = placements(model, &q0, &feet.iter().map(|x| x.frame).collect::<Vec<_>>())
+        .iter()
+        .map(|p| p.1.trans)
+        .collect();
+    let polygons = feet
+        .iter()
+        .map(|x| x.corners.iter().map(|k| [k[0], k[1]]).collect())
+        .collect();
     let mut det = FallDetector::from_parts(soles0, polygons, weight);
     let mut sim = Sim::new(model, q0, vec![0.0; model.nv], feet, opts)?;
     let every = (opts.control_dt / opts.dt).round().max(1.0) as u64;
@@ -171,7 +208,11 @@ pub fn run_tracking<'m>(
             sample(&mut sim);
         }
     }
-    Ok(TrackRun { fall, sim, wall_time: t_wall.elapsed().as_secs_f64() })
+    Ok(TrackRun {
+        fall,
+        sim,
+        wall_time: t_wall.elapsed().as_secs_f64(),
+    })
 }
 
 #[cfg(test)]
@@ -192,7 +233,13 @@ mod tests {
         for (k, e) in s.entries.iter().enumerate() {
             let q0 = e.q0.clone();
             let nv = model.nv;
-            let fixed = RefState { q: q0.clone(), v: vec![0.0; nv], schedule: 0.0, gains: Gains::Fixed(k), tau_ff: None };
+            let fixed = RefState {
+                q: q0.clone(),
+                v: vec![0.0; nv],
+                schedule: 0.0,
+                gains: Gains::Fixed(k),
+                tau_ff: None,
+            };
             let r = fixed.clone();
             let mut tr = Tracking::new(model, s, 0.0, 1e-3, Box::new(move |_| Ok(r.clone())));
             let mut q = q0.clone();
@@ -203,18 +250,30 @@ mod tests {
             let (mut a, mut b) = (vec![0.0; nv - 6], vec![0.0; nv - 6]);
             tr.tau(&q, &v, &mut a).unwrap();
             let st = table.step(s.entries[k].set as u16, e.schedule, &q, &v, &mut b).unwrap();
-            assert!(matches!(st, tauforge_runtime::control::Status::Ok | tauforge_runtime::control::Status::Saturated), "{st:?}");
+            assert!(
+                matches!(
+                    st,
+                    tauforge_runtime::control::Status::Ok | tauforge_runtime::control::Status::Saturated
+                ),
+                "{st:?}"
+            );
             for (j, (x, y)) in a.iter().zip(&b).enumerate() {
                 assert_eq!(x.to_bits(), y.to_bits(), "entry {k} ({}), τ[{j}]: {x} vs {y}", e.pose);
             }
             // Blend at w = 0 is its first entry.
-            let r0 = RefState { gains: Gains::Blend(k, (k + 1) % s.entries.len()), ..fixed.clone() };
+            let r0 = RefState {
+                gains: Gains::Blend(k, (k + 1) % s.entries.len()),
+                ..fixed.clone()
+            };
             let mut tb = Tracking::new(model, s, 0.0, 1e-3, Box::new(move |_| Ok(r0.clone())));
             let mut c0 = vec![0.0; nv - 6];
             tb.tau(&q, &v, &mut c0).unwrap();
             assert_eq!(c0, a);
             // A reference velocity enters as v − v_ref.
-            let rv = RefState { v: vec![0.1; nv], ..fixed.clone() };
+            let rv = RefState {
+                v: vec![0.1; nv],
+                ..fixed.clone()
+            };
             let mut tv = Tracking::new(model, s, 0.0, 1e-3, Box::new(move |_| Ok(rv.clone())));
             let mut d = vec![0.0; nv - 6];
             tv.tau(&q, &v, &mut d).unwrap();

@@ -25,7 +25,10 @@ impl<'p, F: TraceFloat> Evaluator<'p, F> {
     /// evaluating it in another would be neither engine's result.
     pub fn new(program: &'p Program) -> Result<Self, TraceError> {
         if program.precision != F::PRECISION {
-            return Err(TraceError::PrecisionMismatch { recorded: program.precision, requested: F::PRECISION });
+            return Err(TraceError::PrecisionMismatch {
+                recorded: program.precision,
+                requested: F::PRECISION,
+            });
         }
         let mut values = vec![F::default(); program.instrs.len()];
         // Constants do not change between runs: load them once.
@@ -74,7 +77,11 @@ impl<'p, F: TraceFloat> Evaluator<'p, F> {
 
     /// The values of every output group, in declaration order.
     pub fn outputs(&self) -> Vec<Vec<F>> {
-        self.program.outputs.iter().map(|g| g.values.iter().map(|&id| self.values[id.index()]).collect()).collect()
+        self.program
+            .outputs
+            .iter()
+            .map(|g| g.values.iter().map(|&id| self.values[id.index()]).collect())
+            .collect()
     }
 }
 

@@ -91,7 +91,12 @@ impl Function {
 /// Runs `f` on scalar type `T` with one slice per input group (see
 /// [`Function::inputs`]) and returns its output, flattened.
 pub fn run<T: Scalar>(f: Function, model: &Model, data: &mut Data<T>, inputs: &[&[T]]) -> Vec<T> {
-    assert_eq!(inputs.len(), f.inputs(model).len(), "{}: wrong number of input groups", f.name());
+    assert_eq!(
+        inputs.len(),
+        f.inputs(model).len(),
+        "{}: wrong number of input groups",
+        f.name()
+    );
     match f {
         Function::Rnea => rnea(model, data, inputs[0], inputs[1], inputs[2]).to_vec(),
         Function::Crba => crba(model, data, inputs[0]).to_vec(),
@@ -129,7 +134,11 @@ pub fn trace_many(fs: &[Function], model: &Model, precision: Precision) -> Resul
     record_in(precision, |ctx| {
         let mut groups: Vec<(&'static str, Vec<Sym>)> = Vec::new();
         for name in ["q", "v", "a"] {
-            let len = fs.iter().flat_map(|f| f.inputs(model)).find(|(n, _)| *n == name).map(|(_, l)| l);
+            let len = fs
+                .iter()
+                .flat_map(|f| f.inputs(model))
+                .find(|(n, _)| *n == name)
+                .map(|(_, l)| l);
             if let Some(len) = len {
                 groups.push((name, ctx.inputs(name, len)));
             }
@@ -139,7 +148,13 @@ pub fn trace_many(fs: &[Function], model: &Model, precision: Precision) -> Resul
             let args: Vec<&[Sym]> = f
                 .inputs(model)
                 .iter()
-                .map(|(n, _)| groups.iter().find(|(g, _)| g == n).map(|(_, s)| s.as_slice()).expect("declared above"))
+                .map(|(n, _)| {
+                    groups
+                        .iter()
+                        .find(|(g, _)| g == n)
+                        .map(|(_, s)| s.as_slice())
+                        .expect("declared above")
+                })
                 .collect();
             let mut data = Data::<Sym>::new(model);
             outputs.push((f.output_name(), run(f, model, &mut data, &args)));

@@ -208,7 +208,12 @@ pub(crate) struct Builder {
 
 impl Builder {
     pub(crate) fn new(precision: Precision) -> Self {
-        Builder { precision, nodes: Vec::new(), intern: HashMap::default(), inputs: Vec::new() }
+        Builder {
+            precision,
+            nodes: Vec::new(),
+            intern: HashMap::default(),
+            inputs: Vec::new(),
+        }
     }
 
     pub(crate) fn len(&self) -> usize {
@@ -217,7 +222,12 @@ impl Builder {
 
     /// Finishes the graph.
     pub(crate) fn finish(self, outputs: Vec<OutputGroup>) -> Graph {
-        Graph { precision: self.precision, nodes: self.nodes, inputs: self.inputs, outputs }
+        Graph {
+            precision: self.precision,
+            nodes: self.nodes,
+            inputs: self.inputs,
+            outputs,
+        }
     }
 
     fn push(&mut self, op: Op) -> u32 {
@@ -238,8 +248,13 @@ impl Builder {
     /// Declares an input group and returns its element nodes.
     pub(crate) fn input_group(&mut self, name: &str, len: usize) -> Vec<u32> {
         let group = self.inputs.len() as u32;
-        self.inputs.push(InputGroup { name: name.to_string(), len });
-        (0..len as u32).map(|index| self.push(Op::Input { group, index })).collect()
+        self.inputs.push(InputGroup {
+            name: name.to_string(),
+            len,
+        });
+        (0..len as u32)
+            .map(|index| self.push(Op::Input { group, index }))
+            .collect()
     }
 
     /// A model constant: rounded into the recording precision exactly as

@@ -64,7 +64,10 @@ impl Program {
             if live[i] {
                 new_id[i] = instrs.len() as u32;
                 let op = nodes[i].map_operands(|a| NodeId(new_id[a.index()]));
-                instrs.push(Instr { op, is_output: is_out[i] });
+                instrs.push(Instr {
+                    op,
+                    is_output: is_out[i],
+                });
             }
         }
         let outputs = outputs
@@ -74,7 +77,12 @@ impl Program {
                 values: o.values.iter().map(|&id| NodeId(new_id[id.index()])).collect(),
             })
             .collect();
-        Program { precision: g.precision(), inputs: g.inputs().to_vec(), instrs, outputs }
+        Program {
+            precision: g.precision(),
+            inputs: g.inputs().to_vec(),
+            instrs,
+            outputs,
+        }
     }
 
     /// Operation counts (subtractions count as additions).

@@ -50,7 +50,11 @@ const OUTSIDE: &str = "tauforge::trace: a Sym was used outside its recording (in
 fn with_builder<R>(rec: u32, f: impl FnOnce(&mut Builder) -> R) -> R {
     ACTIVE.with(|s| {
         let mut s = s.borrow_mut();
-        let r = s.iter_mut().rev().find(|r| r.id == rec).unwrap_or_else(|| panic!("{OUTSIDE}"));
+        let r = s
+            .iter_mut()
+            .rev()
+            .find(|r| r.id == rec)
+            .unwrap_or_else(|| panic!("{OUTSIDE}"));
         f(&mut r.builder)
     })
 }
@@ -150,7 +154,10 @@ impl Scalar for Sym {
     /// precision (`x as f32` when recording in `f32`).
     fn from_f64(x: f64) -> Self {
         let rec = innermost();
-        Sym { node: with_builder(rec, |b| b.constant(x)), rec }
+        Sym {
+            node: with_builder(rec, |b| b.constant(x)),
+            rec,
+        }
     }
     fn sqrt(self) -> Self {
         self.un(UnOp::Sqrt)
@@ -171,7 +178,12 @@ impl Scalar for Sym {
     /// `None` for a `Sym` whose recording has ended.
     fn to_f64(self) -> Option<f64> {
         ACTIVE
-            .with(|s| s.borrow().iter().find(|r| r.id == self.rec).map(|r| r.builder.const_value(self.node)))
+            .with(|s| {
+                s.borrow()
+                    .iter()
+                    .find(|r| r.id == self.rec)
+                    .map(|r| r.builder.const_value(self.node))
+            })
             .flatten()
     }
 }
@@ -228,13 +240,19 @@ impl Ctx {
         }
         self.input_names.push(name.to_string());
         let rec = self.rec;
-        with_builder(rec, |b| b.input_group(name, len)).into_iter().map(|node| Sym { node, rec }).collect()
+        with_builder(rec, |b| b.input_group(name, len))
+            .into_iter()
+            .map(|node| Sym { node, rec })
+            .collect()
     }
 
     /// A constant in this recording (the same as `Sym::from_f64` when this
     /// recording is the innermost one).
     pub fn constant(&self, x: f64) -> Sym {
-        Sym { node: with_builder(self.rec, |b| b.constant(x)), rec: self.rec }
+        Sym {
+            node: with_builder(self.rec, |b| b.constant(x)),
+            rec: self.rec,
+        }
     }
 
     /// Declares an output group. Groups returned by the closure come after
@@ -311,10 +329,21 @@ pub fn record_in<O: IntoOutputs>(precision: Precision, f: impl FnOnce(&mut Ctx) 
         // Wrapped after 2^32 recordings; 0 is never handed out.
         id = NEXT_ID.fetch_add(1, Ordering::Relaxed);
     }
-    ACTIVE.with(|s| s.borrow_mut().push(Recording { id, builder: Builder::new(precision) }));
+    ACTIVE.with(|s| {
+        s.borrow_mut().push(Recording {
+            id,
+            builder: Builder::new(precision),
+        })
+    });
     let guard = PopGuard(id);
-    let mut ctx =
-        Ctx { rec: id, precision, input_names: Vec::new(), outputs: Vec::new(), error: None, _not_send: PhantomData };
+    let mut ctx = Ctx {
+        rec: id,
+        precision,
+        input_names: Vec::new(),
+        outputs: Vec::new(),
+        error: None,
+        _not_send: PhantomData,
+    };
     let returned = f(&mut ctx).into_outputs();
     let builder = guard.take();
     if let Some(e) = ctx.error {
@@ -328,7 +357,10 @@ pub fn record_in<O: IntoOutputs>(precision: Precision, f: impl FnOnce(&mut Ctx) 
         if values.iter().any(|s| s.rec != id) {
             return Err(TraceError::ForeignSym(name));
         }
-        outputs.push(OutputGroup { name, values: values.iter().map(|s| s.node()).collect() });
+        outputs.push(OutputGroup {
+            name,
+            values: values.iter().map(|s| s.node()).collect(),
+        });
     }
     Ok(builder.finish(outputs))
 }

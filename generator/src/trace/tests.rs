@@ -23,7 +23,12 @@ fn out_op(g: &Graph) -> Op {
 }
 
 fn input(g: &Graph, k: u32) -> NodeId {
-    NodeId(g.nodes().iter().position(|op| *op == Op::Input { group: 0, index: k }).unwrap() as u32)
+    NodeId(
+        g.nodes()
+            .iter()
+            .position(|op| *op == Op::Input { group: 0, index: k })
+            .unwrap() as u32,
+    )
 }
 
 /// Equal bits, or both zero (sign of zero may differ), or both NaN.
@@ -48,7 +53,9 @@ fn trace_rule_mul_by_one_and_minus_one() {
 
 #[test]
 fn trace_rule_mul_by_zero() {
-    let g = rec::<f64>(1, |x| vec![x[0] * c(0.0), c(0.0) * x[0], x[0] * c(-0.0), c(-0.0) * x[0]]);
+    let g = rec::<f64>(1, |x| {
+        vec![x[0] * c(0.0), c(0.0) * x[0], x[0] * c(-0.0), c(-0.0) * x[0]]
+    });
     for &v in &g.outputs()[0].values {
         assert_eq!(g.const_value(v).map(f64::to_bits), Some(0.0f64.to_bits()));
     }
@@ -57,7 +64,15 @@ fn trace_rule_mul_by_zero() {
 
 #[test]
 fn trace_rule_add_sub_zero() {
-    let g = rec::<f64>(1, |x| vec![x[0] + c(0.0), c(0.0) + x[0], x[0] + c(-0.0), x[0] - c(0.0), x[0] - c(-0.0)]);
+    let g = rec::<f64>(1, |x| {
+        vec![
+            x[0] + c(0.0),
+            c(0.0) + x[0],
+            x[0] + c(-0.0),
+            x[0] - c(0.0),
+            x[0] - c(-0.0),
+        ]
+    });
     let xid = input(&g, 0);
     assert!(g.outputs()[0].values.iter().all(|&v| v == xid));
     let g = rec::<f64>(1, |x| vec![c(0.0) - x[0], c(-0.0) - x[0]]);
@@ -90,13 +105,22 @@ fn trace_rule_negation_absorbed_by_add_and_sub() {
 #[test]
 fn trace_rule_negation_pulled_out_of_products() {
     let g = rec::<f64>(2, |x| {
-        vec![(-x[0]) * x[1], x[0] * (-x[1]), (-x[0]) * (-x[1]), (-x[0]) / x[1], x[0] / (-x[1]), (-x[0]) / (-x[1])]
+        vec![
+            (-x[0]) * x[1],
+            x[0] * (-x[1]),
+            (-x[0]) * (-x[1]),
+            (-x[0]) / x[1],
+            x[0] / (-x[1]),
+            (-x[0]) / (-x[1]),
+        ]
     });
     let (x0, x1) = (input(&g, 0), input(&g, 1));
     let v = &g.outputs()[0].values;
     let m = g.node(v[2]);
     assert_eq!(m, Op::Bin(BinOp::Mul, x0, x1));
-    let Op::Un(UnOp::Neg, p) = g.node(v[0]) else { panic!("{:?}", g.node(v[0])) };
+    let Op::Un(UnOp::Neg, p) = g.node(v[0]) else {
+        panic!("{:?}", g.node(v[0]))
+    };
     assert_eq!(g.node(p), m);
     assert_eq!(v[0], v[1]);
     assert_eq!(g.node(v[5]), Op::Bin(BinOp::Div, x0, x1));
@@ -104,15 +128,23 @@ fn trace_rule_negation_pulled_out_of_products() {
     assert_eq!(d, v[5]);
     assert_eq!(v[3], v[4]);
     // With a constant the negation moves into the constant.
-    let g = rec::<f64>(1, |x| vec![(-x[0]) * c(2.5), c(2.5) * (-x[0]), (-x[0]) / c(4.0), c(3.0) / (-x[0])]);
+    let g = rec::<f64>(1, |x| {
+        vec![(-x[0]) * c(2.5), c(2.5) * (-x[0]), (-x[0]) / c(4.0), c(3.0) / (-x[0])]
+    });
     let x0 = input(&g, 0);
     let v = &g.outputs()[0].values;
-    let Op::Bin(BinOp::Mul, a, b) = g.node(v[0]) else { panic!() };
+    let Op::Bin(BinOp::Mul, a, b) = g.node(v[0]) else {
+        panic!()
+    };
     assert_eq!((a, g.const_value(b)), (x0, Some(-2.5)));
     assert_eq!(v[0], v[1]);
-    let Op::Bin(BinOp::Div, a, b) = g.node(v[2]) else { panic!() };
+    let Op::Bin(BinOp::Div, a, b) = g.node(v[2]) else {
+        panic!()
+    };
     assert_eq!((a, g.const_value(b)), (x0, Some(-4.0)));
-    let Op::Bin(BinOp::Div, a, b) = g.node(v[3]) else { panic!() };
+    let Op::Bin(BinOp::Div, a, b) = g.node(v[3]) else {
+        panic!()
+    };
     assert_eq!((g.const_value(a), b), (Some(-3.0), x0));
     assert_eq!(g.op_counts().neg, 0);
 }
@@ -125,7 +157,16 @@ fn trace_rule_self_difference_is_zero() {
 
 #[test]
 fn trace_rule_commutative_sharing_only() {
-    let g = rec::<f64>(2, |x| vec![x[0] + x[1], x[1] + x[0], x[0] * x[1], x[1] * x[0], x[0] - x[1], x[1] - x[0]]);
+    let g = rec::<f64>(2, |x| {
+        vec![
+            x[0] + x[1],
+            x[1] + x[0],
+            x[0] * x[1],
+            x[1] * x[0],
+            x[0] - x[1],
+            x[1] - x[0],
+        ]
+    });
     let v = &g.outputs()[0].values;
     assert_eq!(v[0], v[1]);
     assert_eq!(v[2], v[3]);
@@ -144,7 +185,12 @@ fn trace_rule_commutative_sharing_only() {
 #[test]
 fn trace_never_reassociates_or_distributes() {
     let g = rec::<f64>(3, |x| {
-        vec![(x[0] + x[1]) + x[2], x[0] + (x[1] + x[2]), x[0] * (x[1] + x[2]), x[0] * x[1] + x[0] * x[2]]
+        vec![
+            (x[0] + x[1]) + x[2],
+            x[0] + (x[1] + x[2]),
+            x[0] * (x[1] + x[2]),
+            x[0] * x[1] + x[0] * x[2],
+        ]
     });
     let v = &g.outputs()[0].values;
     assert_ne!(v[0], v[1]);
@@ -152,7 +198,15 @@ fn trace_never_reassociates_or_distributes() {
     // Each expression keeps exactly its own operations.
     assert_eq!(g.op_counts_for(&["y"]).unwrap().add, 5);
     // No rewrite of the transcendentals beyond folding.
-    let g = rec::<f64>(1, |x| vec![(-x[0]).sin(), -(x[0].sin()), (-x[0]).cos(), x[0].cos(), (x[0] * x[0]).sqrt()]);
+    let g = rec::<f64>(1, |x| {
+        vec![
+            (-x[0]).sin(),
+            -(x[0].sin()),
+            (-x[0]).cos(),
+            x[0].cos(),
+            (x[0] * x[0]).sqrt(),
+        ]
+    });
     let v = &g.outputs()[0].values;
     assert_ne!(v[0], v[1]);
     assert_ne!(v[2], v[3]);
@@ -243,13 +297,21 @@ fn check_zoo<F: TraceFloat>() {
         let want = rule_zoo(&xf);
         for (k, (g, w)) in got.iter().zip(&want).enumerate() {
             // Inputs may be 0 here, so 0/0 and friends produce NaN on both sides.
-            assert!(same(*g, *w), "{:?} rule {k} at {xs:?}: traced {g:?}, direct {w:?}", F::PRECISION);
+            assert!(
+                same(*g, *w),
+                "{:?} rule {k} at {xs:?}: traced {g:?}, direct {w:?}",
+                F::PRECISION
+            );
             if g.bits() != w.bits() {
                 zero_sign += 1;
             }
         }
     }
-    eprintln!("{:?} rule zoo: {} cases, {zero_sign} zero-sign differences", F::PRECISION, inputs.len() * 38);
+    eprintln!(
+        "{:?} rule zoo: {} cases, {zero_sign} zero-sign differences",
+        F::PRECISION,
+        inputs.len() * 38
+    );
 }
 
 #[test]
@@ -283,7 +345,11 @@ fn trace_folding_happens_in_the_recording_precision() {
     assert_eq!(v32, 1.0);
     assert_eq!((v32 as f32).to_bits(), engine32.to_bits());
     assert_eq!(v64, 1.0 + tiny);
-    assert_ne!((v64 as f32).to_bits(), engine32.to_bits(), "double rounding would be wrong");
+    assert_ne!(
+        (v64 as f32).to_bits(),
+        engine32.to_bits(),
+        "double rounding would be wrong"
+    );
 
     // 0.1 + 0.2, and the transcendentals: f32 folding uses sinf/sqrtf.
     let expr = |_: &mut Ctx| {
@@ -293,8 +359,22 @@ fn trace_folding_happens_in_the_recording_precision() {
     let g32 = record::<f32, _>(expr).unwrap();
     let g64 = record::<f64, _>(expr).unwrap();
     let (a32, b32) = (0.1f64 as f32, 0.2f64 as f32);
-    let want32 = [a32 + b32, libm::sinf(a32), libm::cosf(b32), libm::sqrtf(a32), a32 / b32, a32 * b32];
-    let want64 = [0.1 + 0.2, libm::sin(0.1), libm::cos(0.2), libm::sqrt(0.1), 0.1 / 0.2, 0.1 * 0.2];
+    let want32 = [
+        a32 + b32,
+        libm::sinf(a32),
+        libm::cosf(b32),
+        libm::sqrtf(a32),
+        a32 / b32,
+        a32 * b32,
+    ];
+    let want64 = [
+        0.1 + 0.2,
+        libm::sin(0.1),
+        libm::cos(0.2),
+        libm::sqrt(0.1),
+        0.1 / 0.2,
+        0.1 * 0.2,
+    ];
     for k in 0..6 {
         let v32 = g32.const_value(g32.outputs()[0].values[k]).unwrap();
         let v64 = g64.const_value(g64.outputs()[0].values[k]).unwrap();
@@ -363,7 +443,10 @@ fn trace_nested_recordings_are_independent() {
 
 fn panics(f: impl FnOnce() + std::panic::UnwindSafe) -> String {
     let e = std::panic::catch_unwind(f).expect_err("expected a panic");
-    e.downcast_ref::<String>().cloned().or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string())).unwrap()
+    e.downcast_ref::<String>()
+        .cloned()
+        .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
+        .unwrap()
 }
 
 #[test]
@@ -432,10 +515,22 @@ fn trace_errors_are_reported() {
     assert_eq!(e, TraceError::ForeignSym("y".into()));
 
     let g = rec::<f64>(2, |x| vec![x[0] * x[1]]);
-    assert_eq!(g.program_for(&["nope"]).unwrap_err(), TraceError::UnknownOutput("nope".into()));
+    assert_eq!(
+        g.program_for(&["nope"]).unwrap_err(),
+        TraceError::UnknownOutput("nope".into())
+    );
     let p = g.program();
-    assert!(matches!(Evaluator::<f32>::new(&p).unwrap_err(), TraceError::PrecisionMismatch { .. }));
-    assert_eq!(p.eval::<f64>(&[&[1.0]]).unwrap_err(), TraceError::InputShape { expected: vec![2], got: vec![1] });
+    assert!(matches!(
+        Evaluator::<f32>::new(&p).unwrap_err(),
+        TraceError::PrecisionMismatch { .. }
+    ));
+    assert_eq!(
+        p.eval::<f64>(&[&[1.0]]).unwrap_err(),
+        TraceError::InputShape {
+            expected: vec![2],
+            got: vec![1]
+        }
+    );
     assert!(p.eval::<f64>(&[]).is_err());
 }
 
@@ -485,7 +580,13 @@ fn trace_program_is_dce_d_dense_and_flags_outputs() {
     }
     let flags: Vec<bool> = p.instrs.iter().map(|i| i.is_output).collect();
     assert_eq!(flags, [false, false, true, true, true]);
-    assert_eq!(p.inputs, vec![InputGroup { name: "x".into(), len: 3 }]);
+    assert_eq!(
+        p.inputs,
+        vec![InputGroup {
+            name: "x".into(),
+            len: 3
+        }]
+    );
     let c = p.op_counts();
     assert_eq!((c.add, c.mul, c.sin, c.consts, c.inputs), (1, 1, 0, 1, 2));
     let ps = g.program_for(&["s"]).unwrap();

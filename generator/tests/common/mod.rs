@@ -10,7 +10,9 @@ use tauforge::model::{JointKind, Model};
 
 /// Path of a bundled reference robot.
 pub fn robot_path(name: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../examples/robots").join(name)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../examples/robots")
+        .join(name)
 }
 
 /// The 38-DoF reference humanoid, floating base.
@@ -25,11 +27,17 @@ pub fn lower_body() -> Model {
 
 /// Both reference robots, plus the humanoid with a fixed base.
 pub fn robots() -> Vec<(&'static str, Model)> {
-    let fixed = LoadOptions { floating_base: false, ..LoadOptions::default() };
+    let fixed = LoadOptions {
+        floating_base: false,
+        ..LoadOptions::default()
+    };
     vec![
         ("humanoid38", humanoid()),
         ("lower_body16", lower_body()),
-        ("humanoid38-fixed", load(robot_path("humanoid38.urdf"), &fixed).expect("loads fixed")),
+        (
+            "humanoid38-fixed",
+            load(robot_path("humanoid38.urdf"), &fixed).expect("loads fixed"),
+        ),
     ]
 }
 

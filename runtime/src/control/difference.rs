@@ -112,13 +112,9 @@ pub fn exp_quat<T: Real>(omega: [T; 3]) -> [T; 4] {
     [s * wx, s * wy, s * wz, c]
 }
 
-
 /// Splits `N` elements off the front of `s` as an array reference.
 #[inline(always)]
-fn take<'s, T, const N: usize>(
-    s: &mut &'s [T],
-    what: &'static str,
-) -> Result<&'s [T; N], TickError> {
+fn take<'s, T, const N: usize>(s: &mut &'s [T], what: &'static str) -> Result<&'s [T; N], TickError> {
     let (head, tail) = s.split_at_checked(N).ok_or(TickError::Length {
         what,
         expected: N,
@@ -134,10 +130,7 @@ fn take<'s, T, const N: usize>(
 
 /// Splits `N` elements off the front of a mutable slice as an array.
 #[inline(always)]
-fn take_mut<'s, T, const N: usize>(
-    s: &mut &'s mut [T],
-    what: &'static str,
-) -> Result<&'s mut [T; N], TickError> {
+fn take_mut<'s, T, const N: usize>(s: &mut &'s mut [T], what: &'static str) -> Result<&'s mut [T; N], TickError> {
     let whole = core::mem::take(s);
     let len = whole.len();
     let (head, tail) = whole.split_at_mut_checked(N).ok_or(TickError::Length {
@@ -162,12 +155,7 @@ fn take_mut<'s, T, const N: usize>(
 /// translation by ‖q₀‖²). `Unit2` pairs need not be unit (atan2 is
 /// scale-invariant). Other non-finite inputs propagate to the output.
 /// Errors: lengths (q₀ and q: NQ, `out_dq`: NV), degenerate quaternion.
-pub fn difference<T: Real>(
-    layout: &[Coord],
-    q0: &[T],
-    q: &[T],
-    out_dq: &mut [T],
-) -> Result<(), TickError> {
+pub fn difference<T: Real>(layout: &[Coord], q0: &[T], q: &[T], out_dq: &mut [T]) -> Result<(), TickError> {
     let (nq, nv) = dims(layout)?;
     check_len("q0", nq, q0.len())?;
     check_len("q", nq, q.len())?;
@@ -219,12 +207,7 @@ pub fn difference<T: Real>(
 /// rotation angle |ω| and each continuous-joint Δ is below π (beyond, ⊖
 /// returns the equivalent rotation of angle ≤ π). Errors: lengths (q₀ and
 /// `out_q`: NQ, Δ: NV), degenerate q₀ quaternion.
-pub fn integrate_chart<T: Real>(
-    layout: &[Coord],
-    q0: &[T],
-    dq: &[T],
-    out_q: &mut [T],
-) -> Result<(), TickError> {
+pub fn integrate_chart<T: Real>(layout: &[Coord], q0: &[T], dq: &[T], out_q: &mut [T]) -> Result<(), TickError> {
     let (nq, nv) = dims(layout)?;
     check_len("q0", nq, q0.len())?;
     check_len("dq", nv, dq.len())?;
@@ -240,8 +223,7 @@ pub fn integrate_chart<T: Real>(
                 let px = p0x + (r0[0] * dx + r0[1] * dy + r0[2] * dz);
                 let py = p0y + (r1[0] * dx + r1[1] * dy + r1[2] * dz);
                 let pz = p0z + (r2[0] * dx + r2[1] * dy + r2[2] * dz);
-                let [mut x, mut y, mut z, mut w] =
-                    normalized(quat_mul([a0x, a0y, a0z, a0w], exp_quat([wx, wy, wz])))?;
+                let [mut x, mut y, mut z, mut w] = normalized(quat_mul([a0x, a0y, a0z, a0w], exp_quat([wx, wy, wz])))?;
                 if w < T::zero() {
                     x = -x;
                     y = -y;
@@ -309,11 +291,7 @@ mod tests {
     /// A random Δ with rotation angle and continuous-joint step below π.
     fn random_dq(rng: &mut Rng, max_angle: f64) -> [f64; NV] {
         let axis = loop {
-            let u = [
-                rng.range(-1.0, 1.0),
-                rng.range(-1.0, 1.0),
-                rng.range(-1.0, 1.0),
-            ];
+            let u = [rng.range(-1.0, 1.0), rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)];
             let n = libm::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
             if n > 0.1 && n <= 1.0 {
                 break [u[0] / n, u[1] / n, u[2] / n];
@@ -395,10 +373,7 @@ mod tests {
             let mut df = [0.0; 6];
             difference(&[Coord::FreeFlyer], &id, &qf, &mut df).unwrap();
             for k in 3..6 {
-                assert!(
-                    libm::fabs(d[k] - df[k]) <= 1e-15 * th,
-                    "θ = {th}: {d:?} {df:?}"
-                );
+                assert!(libm::fabs(d[k] - df[k]) <= 1e-15 * th, "θ = {th}: {d:?} {df:?}");
             }
         }
     }
@@ -420,24 +395,14 @@ mod tests {
 
     #[test]
     fn difference_log_near_zero() {
-        for &th in &[
-            0.0f64, 1e-300, 1e-20, 1e-9, 1e-5, 0.99e-4, 1e-4, 1.01e-4, 1e-3,
-        ] {
+        for &th in &[0.0f64, 1e-300, 1e-20, 1e-9, 1e-5, 0.99e-4, 1e-4, 1.01e-4, 1e-3] {
             let q = [libm::sin(th / 2.0), 0.0, 0.0, libm::cos(th / 2.0)];
             let w = log_quat(q);
             assert!(libm::fabs(w[0] - th) <= 1e-15 * th, "θ = {th}: {w:?}");
             assert_eq!((w[1], w[2]), (0.0, 0.0));
-            let qf = [
-                libm::sinf(th as f32 / 2.0),
-                0.0,
-                0.0,
-                libm::cosf(th as f32 / 2.0),
-            ];
+            let qf = [libm::sinf(th as f32 / 2.0), 0.0, 0.0, libm::cosf(th as f32 / 2.0)];
             let wf = log_quat(qf);
-            assert!(
-                libm::fabsf(wf[0] - th as f32) <= 1e-6 * th as f32,
-                "θ = {th}: {wf:?}"
-            );
+            assert!(libm::fabsf(wf[0] - th as f32) <= 1e-6 * th as f32, "θ = {th}: {wf:?}");
         }
     }
 
@@ -555,9 +520,7 @@ mod tests {
         // Integrate across ±π and come back.
         let mut q = [0.0; 2];
         integrate_chart(&l, &[libm::cos(a0), libm::sin(a0)], &[0.2], &mut q).unwrap();
-        assert!(
-            libm::fabs(libm::atan2(q[1], q[0]) - (a0 + 0.2 - 2.0 * core::f64::consts::PI)) < 1e-14
-        );
+        assert!(libm::fabs(libm::atan2(q[1], q[0]) - (a0 + 0.2 - 2.0 * core::f64::consts::PI)) < 1e-14);
         // f32 too.
         let mut df = [0.0f32];
         difference(
@@ -578,13 +541,7 @@ mod tests {
     #[test]
     fn difference_scalar_is_subtraction() {
         let mut d = [0.0f32; 2];
-        difference(
-            &[Coord::Scalar, Coord::Scalar],
-            &[1.5f32, -2.0],
-            &[0.25, 3.0],
-            &mut d,
-        )
-        .unwrap();
+        difference(&[Coord::Scalar, Coord::Scalar], &[1.5f32, -2.0], &[0.25, 3.0], &mut d).unwrap();
         assert_eq!(d, [0.25 - 1.5, 3.0 - -2.0]);
     }
 

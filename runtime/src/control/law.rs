@@ -6,19 +6,11 @@ use super::lookup::{check_entry_lengths, check_table, lookup, GainEntry};
 use super::real::{all_finite, Real};
 use super::{check_len, dims, Coord, Status, TickError};
 
-
 /// Rows of τ₀ − K·x into `tau` (`blend = None`), or blended into it as
 /// `tau[r] = (1 − w)·tau[r] + w·(τ₀ − K·x)[r]` (`blend = Some(w)`).
 /// x = [dtheta; v]; lengths were checked by the caller (a mismatch would
 /// only shorten the zips, never panic).
-fn apply_law<T: Real>(
-    e: &GainEntry<'_, T>,
-    dtheta: &[T],
-    v: &[T],
-    width: usize,
-    tau: &mut [T],
-    blend: Option<T>,
-) {
+fn apply_law<T: Real>(e: &GainEntry<'_, T>, dtheta: &[T], v: &[T], width: usize, tau: &mut [T], blend: Option<T>) {
     let put = |t: &mut T, tk: T| {
         *t = match blend {
             None => tk,
@@ -112,17 +104,7 @@ pub fn step<T: Real>(
     scratch: &mut [T],
     tau: &mut [T],
 ) -> Result<Status, TickError> {
-    let r = step_unguarded(
-        table,
-        layout,
-        set,
-        schedule,
-        q,
-        v,
-        effort_limit,
-        scratch,
-        tau,
-    );
+    let r = step_unguarded(table, layout, set, schedule, q, v, effort_limit, scratch, tau);
     if !matches!(r, Ok(Status::Ok | Status::Saturated)) {
         zero(tau);
     }
@@ -378,11 +360,7 @@ mod tests {
     fn law_exact_schedule_points_equal_the_plain_law() {
         let mut rng = Rng::new(2);
         let ds: Vec<Data> = (0..3).map(|_| random_data(&mut rng)).collect();
-        let table = [
-            entry(0, -1.0, &ds[0]),
-            entry(0, 0.5, &ds[1]),
-            entry(0, 2.0, &ds[2]),
-        ];
+        let table = [entry(0, -1.0, &ds[0]), entry(0, 0.5, &ds[1]), entry(0, 2.0, &ds[2])];
         assert_eq!(check_table(&table, &LAYOUT, NU), Ok(()));
         for (e, d) in table.iter().zip(&ds) {
             let (q, v) = near(&mut rng, &d.q0);
@@ -413,11 +391,7 @@ mod tests {
             let (r, tau) = run(&table, s, &q, &v, &UNLIMITED);
             assert_eq!(r, Ok(Status::Ok));
             for r in 0..NU {
-                assert_eq!(
-                    tau[r].to_bits(),
-                    ((1.0 - w) * ti[r] + w * tj[r]).to_bits(),
-                    "s = {s}"
-                );
+                assert_eq!(tau[r].to_bits(), ((1.0 - w) * ti[r] + w * tj[r]).to_bits(), "s = {s}");
             }
         }
     }
@@ -467,20 +441,9 @@ mod tests {
             run(&table, 0.0, &q, &v, &[10.0, 3.0]),
             (Ok(Status::Saturated), [5.0, -3.0])
         );
-        assert_eq!(
-            run(&table, 0.0, &q, &v, &[5.0, 5.0]),
-            (Ok(Status::Ok), [5.0, -5.0])
-        );
-        for lim in [
-            [0.0, -1.0],
-            [f64::NAN, f64::INFINITY],
-            [f64::NEG_INFINITY, 0.0],
-        ] {
-            assert_eq!(
-                run(&table, 0.0, &q, &v, &lim),
-                (Ok(Status::Ok), [5.0, -5.0]),
-                "{lim:?}"
-            );
+        assert_eq!(run(&table, 0.0, &q, &v, &[5.0, 5.0]), (Ok(Status::Ok), [5.0, -5.0]));
+        for lim in [[0.0, -1.0], [f64::NAN, f64::INFINITY], [f64::NEG_INFINITY, 0.0]] {
+            assert_eq!(run(&table, 0.0, &q, &v, &lim), (Ok(Status::Ok), [5.0, -5.0]), "{lim:?}");
         }
         let mut t = [3.0f32, -3.0, 9.0];
         assert!(saturate(&mut t, &[1.0, 1.0]));
@@ -562,46 +525,17 @@ mod tests {
         let table = [entry(0, 0.0, &d)];
         let (q, v) = near(&mut rng, &d.q0);
         let z = [0.0; NU];
-        let e = |what, expected, got| {
-            Err(TickError::Length {
-                what,
-                expected,
-                got,
-            })
-        };
-        assert_eq!(
-            run(&table, 0.0, &q[..NQ - 1], &v, &UNLIMITED),
-            (e("q", NQ, NQ - 1), z)
-        );
+        let e = |what, expected, got| Err(TickError::Length { what, expected, got });
+        assert_eq!(run(&table, 0.0, &q[..NQ - 1], &v, &UNLIMITED), (e("q", NQ, NQ - 1), z));
         assert_eq!(
             run(&table, 0.0, &q, &[0.0; NV + 1], &UNLIMITED),
             (e("v", NV, NV + 1), z)
         );
         assert_eq!(run(&table, 0.0, &q, &v, &[0.0; 3]), (e("tau", 3, NU), z));
         let mut tau = [7.0; NU];
-        let r = step(
-            &table,
-            &LAYOUT,
-            0,
-            0.0,
-            &q,
-            &v,
-            &UNLIMITED,
-            &mut [0.0; 2],
-            &mut tau,
-        );
+        let r = step(&table, &LAYOUT, 0, 0.0, &q, &v, &UNLIMITED, &mut [0.0; 2], &mut tau);
         assert_eq!((r, tau), (e("scratch", NV, 2), z));
-        let r = step(
-            &table,
-            &LAYOUT,
-            4,
-            0.0,
-            &q,
-            &v,
-            &UNLIMITED,
-            &mut [0.0; NV],
-            &mut tau,
-        );
+        let r = step(&table, &LAYOUT, 4, 0.0, &q, &v, &UNLIMITED, &mut [0.0; NV], &mut tau);
         assert_eq!((r, tau), (Err(TickError::UnknownSet(4)), z));
         let short = GainEntry {
             k: &d.k[1..],
@@ -639,10 +573,7 @@ mod tests {
         // Errors take precedence over non-finite inputs (both give zeros).
         let mut qn = q;
         qn[0] = f64::NAN;
-        assert_eq!(
-            run(&table, 0.0, &qn, &v[..1], &UNLIMITED),
-            (e("v", NV, 1), z)
-        );
+        assert_eq!(run(&table, 0.0, &qn, &v[..1], &UNLIMITED), (e("v", NV, 1), z));
         // law() checks too.
         let mut tau = [0.0; NU];
         assert_eq!(
@@ -662,8 +593,7 @@ mod tests {
         let ds: Vec<Data> = (0..2).map(|_| random_data(&mut rng)).collect();
         let table = [entry(0, 0.0, &ds[0]), entry(0, 1.0, &ds[1])];
         let f = |x: &[f64]| x.iter().map(|y| *y as f32).collect::<Vec<f32>>();
-        let fs: Vec<(Vec<f32>, Vec<f32>, Vec<f32>)> =
-            ds.iter().map(|d| (f(&d.q0), f(&d.tau0), f(&d.k))).collect();
+        let fs: Vec<(Vec<f32>, Vec<f32>, Vec<f32>)> = ds.iter().map(|d| (f(&d.q0), f(&d.tau0), f(&d.k))).collect();
         let t32: Vec<GainEntry<'_, f32>> = fs
             .iter()
             .zip(&table)
@@ -732,17 +662,7 @@ mod tests {
             k: &[],
         }];
         let mut tau = [0.0f32; 2];
-        let r = step(
-            &table,
-            &[],
-            3,
-            0.0,
-            &[],
-            &[],
-            &[0.0, 0.0],
-            &mut [],
-            &mut tau,
-        );
+        let r = step(&table, &[], 3, 0.0, &[], &[], &[0.0, 0.0], &mut [], &mut tau);
         assert_eq!((r, tau), (Ok(Status::Ok), [1.5, -2.0]));
     }
 }

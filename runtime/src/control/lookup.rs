@@ -117,11 +117,7 @@ fn rotations_are_unit<T: Real>(layout: &[Coord], q0: &[T]) -> bool {
 /// [`step`](super::step) re-checks the lengths of the entries it uses, and
 /// its lookup does not rely on the ordering, so skipping this check cannot
 /// cause a panic; it turns bad tables into errors instead of wrong torques.
-pub fn check_table<T: Real>(
-    table: &[GainEntry<'_, T>],
-    layout: &[Coord],
-    nu: usize,
-) -> Result<(), TickError> {
+pub fn check_table<T: Real>(table: &[GainEntry<'_, T>], layout: &[Coord], nu: usize) -> Result<(), TickError> {
     if table.is_empty() {
         return Err(TickError::EmptyTable);
     }
@@ -160,11 +156,7 @@ pub fn check_table<T: Real>(
 /// [`TickError::UnknownSet`] when no entry has `set`,
 /// [`TickError::NonFiniteEntry`] for an entry of the set with a non-finite
 /// schedule.
-pub fn lookup<T: Real>(
-    table: &[GainEntry<'_, T>],
-    set: u16,
-    s: T,
-) -> Result<Bracket<T>, TickError> {
+pub fn lookup<T: Real>(table: &[GainEntry<'_, T>], set: u16, s: T) -> Result<Bracket<T>, TickError> {
     if !s.is_finite() {
         return Err(TickError::NonFiniteSchedule);
     }
@@ -351,14 +343,8 @@ mod tests {
     fn lookup_unknown_set_and_bad_schedule() {
         assert_eq!(lookup(TABLE, 9, 0.0), Err(TickError::UnknownSet(9)));
         assert_eq!(lookup::<f64>(&[], 0, 0.0), Err(TickError::UnknownSet(0)));
-        assert_eq!(
-            lookup(TABLE, 1, f64::NAN),
-            Err(TickError::NonFiniteSchedule)
-        );
-        assert_eq!(
-            lookup(TABLE, 1, f64::INFINITY),
-            Err(TickError::NonFiniteSchedule)
-        );
+        assert_eq!(lookup(TABLE, 1, f64::NAN), Err(TickError::NonFiniteSchedule));
+        assert_eq!(lookup(TABLE, 1, f64::INFINITY), Err(TickError::NonFiniteSchedule));
         let bad = [GainEntry {
             set: 0,
             schedule: f32::NAN,
@@ -366,10 +352,7 @@ mod tests {
             tau0: &[],
             k: &[],
         }];
-        assert_eq!(
-            lookup(&bad, 0, 0.0),
-            Err(TickError::NonFiniteEntry { index: 0 })
-        );
+        assert_eq!(lookup(&bad, 0, 0.0), Err(TickError::NonFiniteEntry { index: 0 }));
     }
 
     #[test]
@@ -397,10 +380,7 @@ mod tests {
                 k: &[0.0; 4],
             },
         ];
-        assert_eq!(
-            check_table(&t, &L, 1),
-            Err(TickError::Unsorted { index: 1 })
-        );
+        assert_eq!(check_table(&t, &L, 1), Err(TickError::Unsorted { index: 1 }));
         let b = lookup(&t, 0, 1.5).unwrap();
         assert_eq!((b.lo, b.hi, b.w), (0, 2, 0.5));
         assert_eq!(lookup(&t, 0, 1.0).unwrap().w, 0.0);
@@ -411,16 +391,10 @@ mod tests {
         let mut t = TABLE.to_vec();
         assert_eq!(check_table::<f64>(&[], &L, 1), Err(TickError::EmptyTable));
         t.swap(2, 3);
-        assert_eq!(
-            check_table(&t, &L, 1),
-            Err(TickError::Unsorted { index: 3 })
-        );
+        assert_eq!(check_table(&t, &L, 1), Err(TickError::Unsorted { index: 3 }));
         let mut t = TABLE.to_vec();
         t[3].schedule = 1.0;
-        assert_eq!(
-            check_table(&t, &L, 1),
-            Err(TickError::Unsorted { index: 3 })
-        );
+        assert_eq!(check_table(&t, &L, 1), Err(TickError::Unsorted { index: 3 }));
         let mut t = TABLE.to_vec();
         t[2].k = &[0.0; 3];
         assert_eq!(
@@ -452,16 +426,10 @@ mod tests {
         );
         let mut t = TABLE.to_vec();
         t[1].tau0 = &[f64::INFINITY];
-        assert_eq!(
-            check_table(&t, &L, 1),
-            Err(TickError::NonFiniteEntry { index: 1 })
-        );
+        assert_eq!(check_table(&t, &L, 1), Err(TickError::NonFiniteEntry { index: 1 }));
         let mut t = TABLE.to_vec();
         t[1].schedule = f64::NAN;
-        assert_eq!(
-            check_table(&t, &L, 1),
-            Err(TickError::NonFiniteEntry { index: 1 })
-        );
+        assert_eq!(check_table(&t, &L, 1), Err(TickError::NonFiniteEntry { index: 1 }));
         let mut t = TABLE.to_vec();
         t[3].q0 = &[0.0, 0.9, 0.0];
         assert_eq!(check_table(&t, &L, 1), Err(TickError::NotUnit { index: 3 }));

@@ -48,7 +48,6 @@ pub struct ReducedGains<'a, T> {
     pub effort_limit: &'a [T],
 }
 
-
 fn dot<T: Real>(row: &[T], x: &[T]) -> T {
     let mut acc = T::zero();
     for (a, b) in row.iter().zip(x) {
@@ -73,7 +72,11 @@ impl<T: Real> ReducedGains<'_, T> {
         }
         check_len("effort_limit", nu, self.effort_limit.len())?;
         if nv < nu {
-            return Err(TickError::Length { what: "NU", expected: nv, got: nu });
+            return Err(TickError::Length {
+                what: "NU",
+                expected: nv,
+                got: nu,
+            });
         }
         Ok((nq, nv, nu))
     }
@@ -82,7 +85,15 @@ impl<T: Real> ReducedGains<'_, T> {
     /// Statuses and errors as [`super::step`]: non-finite input or output
     /// gives all-zero torques and `SafeTorqueOff…`; an `Err` zeroes them too.
     #[allow(clippy::too_many_arguments)]
-    pub fn step(&self, q: &[T], v: &[T], scratch: &mut [T], z: &mut [T], u: &mut [T], tau: &mut [T]) -> Result<Status, TickError> {
+    pub fn step(
+        &self,
+        q: &[T],
+        v: &[T],
+        scratch: &mut [T],
+        z: &mut [T],
+        u: &mut [T],
+        tau: &mut [T],
+    ) -> Result<Status, TickError> {
         let r = self.step_unguarded(q, v, scratch, z, u, tau);
         if !matches!(r, Ok(Status::Ok | Status::Saturated)) {
             for t in tau.iter_mut() {
@@ -92,7 +103,15 @@ impl<T: Real> ReducedGains<'_, T> {
         r
     }
 
-    fn step_unguarded(&self, q: &[T], v: &[T], scratch: &mut [T], z: &mut [T], u: &mut [T], tau: &mut [T]) -> Result<Status, TickError> {
+    fn step_unguarded(
+        &self,
+        q: &[T],
+        v: &[T],
+        scratch: &mut [T],
+        z: &mut [T],
+        u: &mut [T],
+        tau: &mut [T],
+    ) -> Result<Status, TickError> {
         let (nq, nv, nu) = self.check()?;
         let k = self.k;
         check_len("q", nq, q.len())?;
@@ -140,7 +159,11 @@ impl<T: Real> ReducedGains<'_, T> {
         if !all_finite(tau) {
             return Ok(Status::SafeTorqueOffOutput);
         }
-        Ok(if saturate(tau, self.effort_limit) { Status::Saturated } else { Status::Ok })
+        Ok(if saturate(tau, self.effort_limit) {
+            Status::Saturated
+        } else {
+            Status::Ok
+        })
     }
 
     /// [`Self::step`] on fixed-size arrays, scratch on the stack (K is k).
@@ -216,19 +239,39 @@ mod tests {
     fn reduced_tick_safety() {
         let g = gains(&[]);
         let mut tau = [5.0];
-        assert_eq!(g.step_fixed::<2, 2, 1, 1>(&[f64::NAN, 0.0], &[0.0, 0.0], &mut tau), Ok(Status::SafeTorqueOffInput));
+        assert_eq!(
+            g.step_fixed::<2, 2, 1, 1>(&[f64::NAN, 0.0], &[0.0, 0.0], &mut tau),
+            Ok(Status::SafeTorqueOffInput)
+        );
         assert_eq!(tau, [0.0]);
-        let big = ReducedGains { tau0: &[f64::MAX], k_hat: &[-1e308, 0.0], ..g };
-        assert_eq!(big.step_fixed::<2, 2, 1, 1>(&[1e10, 0.0], &[0.0, 0.0], &mut tau), Ok(Status::SafeTorqueOffOutput));
+        let big = ReducedGains {
+            tau0: &[f64::MAX],
+            k_hat: &[-1e308, 0.0],
+            ..g
+        };
+        assert_eq!(
+            big.step_fixed::<2, 2, 1, 1>(&[1e10, 0.0], &[0.0, 0.0], &mut tau),
+            Ok(Status::SafeTorqueOffOutput)
+        );
         assert_eq!(tau, [0.0]);
-        let lim = ReducedGains { effort_limit: &[0.1], ..g };
-        assert_eq!(lim.step_fixed::<2, 2, 1, 1>(&[0.0, 0.5], &[0.0, 0.0], &mut tau), Ok(Status::Saturated));
+        let lim = ReducedGains {
+            effort_limit: &[0.1],
+            ..g
+        };
+        assert_eq!(
+            lim.step_fixed::<2, 2, 1, 1>(&[0.0, 0.5], &[0.0, 0.0], &mut tau),
+            Ok(Status::Saturated)
+        );
         assert_eq!(tau, [0.1]);
         let bad = ReducedGains { u_bar_t: &[1.0], ..g };
-        assert!(bad.step_fixed::<2, 2, 1, 1>(&[0.0, 0.5], &[0.0, 0.0], &mut tau).is_err());
+        assert!(bad
+            .step_fixed::<2, 2, 1, 1>(&[0.0, 0.5], &[0.0, 0.0], &mut tau)
+            .is_err());
         assert_eq!(tau, [0.0]);
         let mut wrong = [0.0; 2];
-        assert!(g.step_fixed::<2, 2, 2, 1>(&[0.0, 0.5], &[0.0, 0.0], &mut wrong).is_err());
+        assert!(g
+            .step_fixed::<2, 2, 2, 1>(&[0.0, 0.5], &[0.0, 0.0], &mut wrong)
+            .is_err());
     }
 
     #[test]
@@ -247,7 +290,10 @@ mod tests {
             effort_limit: &[0.0],
         };
         let mut tau = [0.0f32];
-        assert_eq!(g.step_fixed::<2, 2, 1, 1>(&[0.1, 0.7], &[0.2, -0.3], &mut tau), Ok(Status::Ok));
+        assert_eq!(
+            g.step_fixed::<2, 2, 1, 1>(&[0.1, 0.7], &[0.2, -0.3], &mut tau),
+            Ok(Status::Ok)
+        );
         assert!((tau[0] - 1.1).abs() < 1e-6, "{}", tau[0]);
     }
 }
