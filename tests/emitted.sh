@@ -8,7 +8,7 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
-cargo build --release -p tauforge
+cargo build --release -p tauforge-cli
 # talos_reduced comes from pip's example-robot-data (the oracle's venv).
 if [ -z "${EXAMPLE_ROBOT_DATA:-}" ]; then
     EXAMPLE_ROBOT_DATA="$(bash tests/oracle/run.sh --robots-dir)"

@@ -151,9 +151,9 @@ fn lenient_flag_reaches_the_emitted_crate() {
         a.extend(extra.iter().map(|s| s.to_string()));
         a
     };
-    let e = tauforge::cli::run(args(&[])).expect_err("generate without --lenient must fail");
+    let e = tauforge_cli::run(args(&[])).expect_err("generate without --lenient must fail");
     assert!(e.to_string().contains("--lenient"), "{e}");
-    tauforge::cli::run(args(&["--lenient"])).expect("generate --lenient");
+    tauforge_cli::run(args(&["--lenient"])).expect("generate --lenient");
     let manifest = std::fs::read_to_string(out.join("Cargo.toml")).expect("emitted Cargo.toml");
     let spec = tauforge::verify::Spec::from_manifest(&manifest, &out).expect("spec");
     assert!(
@@ -164,7 +164,7 @@ fn lenient_flag_reaches_the_emitted_crate() {
     assert!(!model.warnings.is_empty());
     // inspect and eval take the flag too.
     let path = urdf.display().to_string();
-    assert!(tauforge::cli::run(["tauforge", "inspect", &path, "--json"]).is_err());
-    tauforge::cli::run(["tauforge", "inspect", &path, "--lenient", "--json"]).expect("inspect --lenient");
+    assert!(tauforge_cli::run(["tauforge", "inspect", &path, "--json"]).is_err());
+    tauforge_cli::run(["tauforge", "inspect", &path, "--lenient", "--json"]).expect("inspect --lenient");
     let _ = std::fs::remove_dir_all(&out);
 }

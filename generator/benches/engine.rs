@@ -55,7 +55,7 @@ fn robots_dir() -> Option<PathBuf> {
     if let Ok(p) = std::env::var("TAUFORGE_ERD_ROBOTS") {
         return Some(PathBuf::from(p));
     }
-    let venv = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../tests/oracle/.venv/lib");
+    let venv = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/oracle/.venv/lib");
     for entry in std::fs::read_dir(venv).ok()?.flatten() {
         let p = entry
             .path()

@@ -40,7 +40,7 @@ now() { date +%s.%N; }
 since() { awk -v a="$1" -v b="$(now)" 'BEGIN{printf "%.3f", b-a}'; }
 
 echo "== building tauforge" >&2
-cargo build --release -p tauforge -q
+cargo build --release -p tauforge-cli -q
 TF="$ROOT/target/release/tauforge"
 
 # 1. generation, median of 5 (the last run's crate is kept)

@@ -37,7 +37,7 @@ declare -A NV=( [talos_full_v2]=50 [hyq_no_sensors]=18 [ur5_robot]=6 )
 declare -A PIN_IN=( [talos_full_v2]=44230 [hyq_no_sensors]=12872 [ur5_robot]=5966 )
 
 echo "== building tauforge" >&2
-cargo build --release -p tauforge -q
+cargo build --release -p tauforge-cli -q
 TF="$ROOT/target/release/tauforge"
 for r in "${ROBOTS[@]}"; do
     echo "== generating $r" >&2

@@ -52,12 +52,12 @@ fn reduced_equivalence_with_the_engine() {
     );
     let n = samples();
     let mut tally = Tally::default();
-    for (i, (d, r)) in designed.reduced.iter().zip(&designed.resolved.reduced).enumerate() {
+    for (i, d) in designed.reduced.iter().enumerate() {
         assert_eq!(reduced::NAMES[i], d.name);
         let engine = EngineReduced::<Real>::new(
             &model,
             &d.controller,
-            r.options.joint_pd,
+            d.options.joint_pd,
             &designed.schedule.effort_limit,
         );
         let g = &reduced::CONTROLLERS[i];

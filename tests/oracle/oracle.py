@@ -691,7 +691,7 @@ def main() -> int:
         exe = Path(args.tauforge)
         if not exe.is_file() or not os.access(exe, os.X_OK):
             print(f"oracle: tauforge binary not found at {exe} "
-                  "(cargo build --release -p tauforge)", file=sys.stderr)
+                  "(cargo build --release -p tauforge-cli)", file=sys.stderr)
             return 1
         results = []
         for robot in robots:

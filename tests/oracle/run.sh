@@ -43,7 +43,7 @@ case " $* " in
     *" --self-check "*) exec "$VENV/bin/python" "$HERE/oracle.py" "$@" ;;
 esac
 
-(cd "$ROOT" && cargo build --release -p tauforge)
+(cd "$ROOT" && cargo build --release -p tauforge-cli)
 TARGET_DIR="${CARGO_TARGET_DIR:-$ROOT/target}"
 case "$TARGET_DIR" in /*) ;; *) TARGET_DIR="$ROOT/$TARGET_DIR" ;; esac
 

@@ -78,7 +78,7 @@ fi
 
 T0=$(date +%s)
 echo "== building tauforge (CARGO_TARGET_DIR=$CARGO_TARGET_DIR) =="
-(cd "$ROOT" && cargo build --release -p tauforge) || { echo "sweep: cargo build failed" >&2; exit 1; }
+(cd "$ROOT" && cargo build --release -p tauforge-cli) || { echo "sweep: cargo build failed" >&2; exit 1; }
 BIN="$CARGO_TARGET_DIR/release/tauforge"
 
 # The robots to run: path base lenient ci expect note.

@@ -1,0 +1,281 @@
+//! The command-line interface, as a library module so it can be tested.
+//!
+//! - `tauforge inspect URDF [--fixed-base] [--couple-mimic] [--lenient] [--json]`
+//! - `tauforge generate INPUT --out DIR [--fixed-base] [--lenient] [--scalar f32|f64] [--frames A,B] [--name NAME]`
+//! - `tauforge simulate CONFIG --scenario NAME [--controller NAME] [--frequency F] [--amplitude A] [--json]`
+//! - `tauforge benchmark CONFIG [--out DIR] [--quick]`
+//! - `tauforge eval URDF [--fixed-base] [--couple-mimic] [--lenient] --input SAMPLES.json [--frames A,B]`
+//! - `tauforge identify CAD.urdf --log LOG.json --out IDENTIFIED.urdf [--report report.md] [--max-cond 1e3] [--symmetric] [--half-window 3] [--no-calibrate] [--imu-frame imu]`
+
+pub mod benchmark;
+pub mod eval;
+pub mod generate;
+pub mod identify;
+pub mod inspect;
+pub mod simulate;
+
+use clap::{Parser, Subcommand};
+use std::ffi::OsString;
+use std::path::PathBuf;
+
+use tauforge::model::urdf::LoadOptions;
+
+/// tauforge: URDF to verified no_std whole-body dynamics and controllers.
+#[derive(Parser, Debug)]
+#[command(name = "tauforge", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// Options shared by every command that loads a robot.
+#[derive(clap::Args, Debug, Clone)]
+pub struct RobotArgs {
+    /// The robot's URDF file.
+    pub urdf: PathBuf,
+    /// Attach the root link to the world instead of a free-flyer base.
+    #[arg(long)]
+    pub fixed_base: bool,
+    /// Couple mimic joints to their masters (default: independent DoF, as in Pinocchio).
+    #[arg(long)]
+    pub couple_mimic: bool,
+    /// Load what Pinocchio loads: inertias that break the triangle inequality
+    /// and a singular mass matrix are warnings instead of errors.
+    #[arg(long)]
+    pub lenient: bool,
+}
+
+impl RobotArgs {
+    /// The loader options these flags select.
+    pub fn load_options(&self) -> LoadOptions {
+        LoadOptions {
+            floating_base: !self.fixed_base,
+            couple_mimic: self.couple_mimic,
+            lenient: self.lenient,
+            ..LoadOptions::default()
+        }
+    }
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Print the kinematic tree: joints in order, types, axes, masses, limits and frames.
+    Inspect {
+        #[command(flatten)]
+        robot: RobotArgs,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Emit a no_std crate for a robot: Cargo.toml, src/ and tests/equivalence.rs.
+    Generate {
+        /// A URDF (with defaults) or a TOML config naming one.
+        input: PathBuf,
+        /// Output directory of the crate.
+        #[arg(long)]
+        out: PathBuf,
+        /// Attach the root link to the world (overrides the config).
+        #[arg(long)]
+        fixed_base: bool,
+        /// Couple mimic joints (overrides the config).
+        #[arg(long)]
+        couple_mimic: bool,
+        /// Load leniently, as Pinocchio does (overrides the config): inertias that
+        /// break the triangle inequality and a singular mass matrix are warnings.
+        #[arg(long)]
+        lenient: bool,
+        /// Scalar type: f32 or f64 (overrides the config; default f64).
+        #[arg(long)]
+        scalar: Option<tauforge::emit::ScalarType>,
+        /// Comma-separated frames with a frame_placement function (overrides the config).
+        #[arg(long, value_delimiter = ',')]
+        frames: Vec<String>,
+        /// Package name of the crate (overrides the config; default: the robot's name, sanitised).
+        /// Crates sharing a CARGO_TARGET_DIR need distinct names.
+        #[arg(long)]
+        name: Option<String>,
+    },
+    /// Evaluate the engine on samples and print JSON (see the README for the format).
+    Eval {
+        #[command(flatten)]
+        robot: RobotArgs,
+        /// JSON file `{"samples": [{"q": [...], "v": [...], "a": [...]}]}`.
+        #[arg(long)]
+        input: PathBuf,
+        /// Comma-separated frame names whose placement and LOCAL Jacobian to add.
+        #[arg(long, value_delimiter = ',')]
+        frames: Vec<String>,
+    },
+    /// Identify link masses and centres of mass from a log; write an updated URDF.
+    Identify {
+        #[command(flatten)]
+        robot: RobotArgs,
+        /// JSON log (see the README / `identify::log` for the format).
+        #[arg(long)]
+        log: PathBuf,
+        /// The identified URDF to write.
+        #[arg(long)]
+        out: PathBuf,
+        /// Markdown report (results table, per-link values).
+        #[arg(long)]
+        report: Option<PathBuf>,
+        /// Maximum condition number of the estimate.
+        #[arg(long, default_value_t = 1e3)]
+        max_cond: f64,
+        /// Enforce left/right symmetry of paired links.
+        #[arg(long)]
+        symmetric: bool,
+        /// Half window (samples) of the filtered differentiation.
+        #[arg(long, default_value_t = 3)]
+        half_window: usize,
+        /// Skip the kinematic calibration of the joint offsets.
+        #[arg(long)]
+        no_calibrate: bool,
+        /// Model frame of the IMU (for the calibration).
+        #[arg(long, default_value = "imu")]
+        imu_frame: String,
+    },
+    /// Every controller against every push: results.md and results.json.
+    Benchmark {
+        /// A TOML config with a [controller] table and sole corners.
+        config: PathBuf,
+        /// Output directory.
+        #[arg(long, default_value = "target/benchmark")]
+        out: PathBuf,
+        /// push-back only, 10 N resolution.
+        #[arg(long)]
+        quick: bool,
+    },
+    /// Push the robot in the nonlinear simulator under a designed controller.
+    Simulate {
+        /// A TOML config with a [controller] table and sole corners.
+        config: PathBuf,
+        /// push-back, push-back-150, push-front, push-side, push-shoulder, squat, pose-change or contact-switch.
+        #[arg(long)]
+        scenario: String,
+        /// lqr, lqr-momentum (the config re-designed with that kind), pd, a [[reduced]] name, or NAME-qp (that reduced controller with the QP torque map);
+        /// squat: lqr (fixed K, τ₀), lqr-scheduled or lqr-id (inverse-dynamics feed-forward); pose-change: lqr or lqr-id.
+        #[arg(long, default_value = "lqr")]
+        controller: String,
+        /// Gain-table pose (default: the first).
+        #[arg(long)]
+        pose: Option<String>,
+        /// Push force (N), overriding the scenario's.
+        #[arg(long)]
+        force: Option<f64>,
+        /// Also bisect the largest rejected force (1 N resolution).
+        #[arg(long)]
+        max: bool,
+        /// Integration step (s).
+        #[arg(long, default_value_t = 5e-4)]
+        dt: f64,
+        /// Apply each tick's torque one tick late.
+        #[arg(long)]
+        delay: bool,
+        /// Sensor noise std on joint positions (rad; velocities 10×), seeded.
+        #[arg(long)]
+        noise: Option<f64>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Squat frequency (Hz).
+        #[arg(long, default_value_t = 1.0)]
+        frequency: f64,
+        /// Squat amplitude (m).
+        #[arg(long, default_value_t = tauforge_sim::squat::SQUAT_AMPLITUDE)]
+        amplitude: f64,
+    },
+}
+
+/// Runs the CLI on `args` (program name first).
+pub fn run<I, T>(args: I) -> Result<(), Box<dyn std::error::Error>>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let cli = Cli::try_parse_from(args).map_err(|e| {
+        // Help and version are not errors.
+        if matches!(
+            e.kind(),
+            clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion
+        ) {
+            let _ = e.print();
+            std::process::exit(0);
+        }
+        e
+    })?;
+    match cli.command {
+        Command::Inspect { robot, json } => inspect::run(&robot, json),
+        Command::Benchmark { config, out, quick } => benchmark::run(&config, &out, quick),
+        Command::Simulate {
+            config,
+            scenario,
+            controller,
+            pose,
+            force,
+            max,
+            dt,
+            delay,
+            noise,
+            json,
+            frequency,
+            amplitude,
+        } => simulate::run(
+            &config,
+            &simulate::SimulateArgs {
+                scenario,
+                controller,
+                pose,
+                force,
+                max,
+                dt,
+                delay,
+                noise,
+                json,
+                frequency,
+                amplitude,
+            },
+        ),
+        Command::Eval { robot, input, frames } => eval::run(&robot, &input, &frames),
+        Command::Identify {
+            robot,
+            log,
+            out,
+            report,
+            max_cond,
+            symmetric,
+            half_window,
+            no_calibrate,
+            imu_frame,
+        } => {
+            let opts = identify::IdentifyOptions {
+                max_cond,
+                symmetric,
+                half_window,
+                calibrate: !no_calibrate,
+                imu_frame,
+            };
+            identify::run(&robot, &log, &out, report.as_deref(), &opts)
+        }
+        Command::Generate {
+            input,
+            out,
+            fixed_base,
+            couple_mimic,
+            lenient,
+            scalar,
+            frames,
+            name,
+        } => {
+            let over = generate::Overrides {
+                fixed_base,
+                couple_mimic,
+                lenient,
+                scalar,
+                frames,
+                name,
+            };
+            generate::run(&input, &out, &over)
+        }
+    }
+}

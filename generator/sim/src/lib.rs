@@ -1,0 +1,40 @@
+//! tauforge-sim: the nonlinear simulator, the scenarios of Mason, Righetti
+//! & Schaal 2014 (pushes, squat, pose change, contact switch), the
+//! push-recovery benchmark, the figures, and the host-side QP torque map of
+//! the reduced controllers (Yamane 2012). It runs on the `tauforge` engine
+//! and never feeds back into it: nothing in `tauforge` depends on this.
+//!
+//! One algorithm per file, each with tests of the same name:
+//! [`contact`] (compliant sole-corner contact with Coulomb friction),
+//! [`integrator`] (full floating-base dynamics, semi-implicit Euler on the
+//! manifold, controller at 1 kHz with a zero-order hold), [`controllers`]
+//! (the policies under test), [`scenario`] (pushes, outcome detector,
+//! bisection, capture-point bound), [`benchmark`] (the results table),
+//! [`reference`] (consistent reference poses by whole-body IK),
+//! [`feedforward`] (inverse dynamics of a reference with contacts),
+//! [`tracking`] (the gain table tracking a time-varying reference),
+//! [`squat`] (Mason 2014 Fig. 6), [`pose_change`] (a move to a new
+//! nominal pose), [`contact_switch`] (double → single → double support),
+//! [`qp`] (the QP torque map), [`plots`], [`heatmap`] and [`figures`]
+//! (the PNGs of the benchmark, the gain tables and the reduced modes).
+#![deny(missing_docs)]
+#![forbid(unsafe_code)]
+// Checks are written as `!(x < tol)` on purpose: a NaN must fail them.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+pub mod benchmark;
+pub mod contact;
+pub mod contact_switch;
+pub mod controllers;
+pub mod crate_figures;
+pub mod feedforward;
+pub mod figures;
+pub mod heatmap;
+pub mod integrator;
+pub mod plots;
+pub mod pose_change;
+pub mod qp;
+pub mod reference;
+pub mod scenario;
+pub mod squat;
+pub mod tracking;

@@ -1,0 +1,696 @@
+//! The controller part of a config file: contacts, contact sets, nominal
+//! poses and the controller's kind and weights (the `[[contacts]]`,
+//! `[[contact_sets]]`, `[[poses]]` and `[controller]` tables of a TOML
+//! config; see the README's config reference), and its resolution against
+//! a loaded model into frame indices, `q` vectors and design options.
+//!
+//! Every error names the config file, the table entry and the reason.
+
+use crate::control::costs::MomentumWeights;
+use crate::control::design::{DesignOptions, StateCost};
+use crate::control::resolved::{ResolvedContact, ResolvedController, ResolvedPose};
+use crate::engine::contact::Contact;
+use crate::model::{JointKind, Model};
+use crate::reduce::design::ResolvedReduced;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use tauforge_linalg::lqr::SampledDesign;
+
+/// Kind of a contact.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ContactKind {
+    /// A flat 6-D contact (a sole): position and orientation held.
+    Flat,
+    /// A 3-D point contact: position held (world-aligned rows).
+    Point,
+}
+
+/// `[[contacts]]`: one contact the robot can make.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSpec {
+    /// Name used by `[[contact_sets]]`.
+    pub name: String,
+    /// The frame (link or joint frame of the URDF); default: `name`.
+    #[serde(default)]
+    pub frame: Option<String>,
+    /// `"flat"` (6-D) or `"point"` (3-D).
+    pub kind: ContactKind,
+    /// Flat contacts: the sole's corner points in the contact frame (m), in
+    /// order around the sole, at least three; used for the CoP report.
+    /// Empty: no CoP check.
+    #[serde(default)]
+    pub corners: Vec<[f64; 3]>,
+}
+
+/// `[[contact_sets]]`: contacts held together (double support, …).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSetSpec {
+    /// Name of the set; the emitted crate gets a `controller::set::NAME`.
+    pub name: String,
+    /// Names of `[[contacts]]`; the first is the anchor of the nominal
+    /// pose (its frame is put flat at the world origin's height).
+    pub contacts: Vec<String>,
+}
+
+/// `[[poses]]`: one nominal pose, one entry of the gain table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoseSpec {
+    /// Name of the pose (reports, `controller.json`).
+    pub name: String,
+    /// The contact set held at this pose.
+    pub set: String,
+    /// Value of the scheduling variable at this pose (default 0); the
+    /// entries of one set must have distinct values.
+    #[serde(default)]
+    pub schedule: f64,
+    /// Joint angles (rad or m) by joint name; unnamed joints are 0.
+    #[serde(default)]
+    pub joints: BTreeMap<String, f64>,
+}
+
+/// Which controller.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControllerKind {
+    /// Joint-space costs `Q = diag(q_pos, q_vel)` (Mason 2014, §II-D).
+    #[default]
+    Lqr,
+    /// Costs on the CoM and the centroidal momentum, eqs. (19)–(27).
+    LqrMomentum,
+}
+
+/// Continuous LQR checked on the sampled loop, or a discrete LQR.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DesignKind {
+    /// CARE, then `ρ(A_d − B_d K) < 1` at `dt` is required.
+    #[default]
+    Continuous,
+    /// DARE on the ZOH-discretized realization at `dt`.
+    Discrete,
+}
+
+/// `[controller]`: kind and weights. Every field has a default.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSpec {
+    /// `"lqr"` (default) or `"lqr-momentum"`.
+    #[serde(default)]
+    pub kind: ControllerKind,
+    /// `"continuous"` (default) or `"discrete"`.
+    #[serde(default)]
+    pub design: DesignKind,
+    /// Control period (s); default 0.001.
+    #[serde(default)]
+    pub dt: Option<f64>,
+    /// Finite-difference step of the linearization; default 1e-4.
+    #[serde(default)]
+    pub epsilon: Option<f64>,
+    /// Joint-space weight on every `Δθ` (`lqr`); default 100.
+    #[serde(default)]
+    pub q_pos: Option<f64>,
+    /// Joint-space weight on every `Δθ̇` (`lqr`); default 0.01.
+    #[serde(default)]
+    pub q_vel: Option<f64>,
+    /// Weight on every torque; default 1.
+    #[serde(default)]
+    pub r: Option<f64>,
+    /// Per-joint factor on `r` for that joint's torque (`R = r·diag`),
+    /// by joint name; default 1 for every joint.
+    #[serde(default)]
+    pub r_joints: Option<BTreeMap<String, f64>>,
+    /// `lqr-momentum`: diagonal of `Q_com` (on the CoM position, m⁻²).
+    #[serde(default)]
+    pub q_com: Option<[f64; 3]>,
+    /// `lqr-momentum`: diagonal of `Q_G` on `h_G = [linear; angular]`.
+    #[serde(default)]
+    pub q_momentum: Option<[f64; 6]>,
+    /// `lqr-momentum`: regularization `Q_R` on every `Δθ`.
+    #[serde(default)]
+    pub q_reg_pos: Option<f64>,
+    /// `lqr-momentum`: regularization `Q_R` on every `Δθ̇`.
+    #[serde(default)]
+    pub q_reg_vel: Option<f64>,
+    /// Weight on each flat contact's linearized sole moments `(τ_x, τ_y)`
+    /// divided by the nominal normal force, i.e. the CoP displacement in m
+    /// ([`super::wrench`]); default 0 (no term). Either kind.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub q_cop: Option<f64>,
+    /// Weight on each flat contact's linearized tangential forces
+    /// `(f_x, f_y)` divided by the nominal normal force; default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub q_slide: Option<f64>,
+}
+
+/// `[[reduced]]`: a reduced-model controller (Yamane 2012) about one pose.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReducedSpec {
+    /// Name; the crate gets `reduced::NAME` (a type with `step`).
+    pub name: String,
+    /// The `[[poses]]` entry it is designed about (its contact set held).
+    pub pose: String,
+    /// Reduced DoF k (1 ≤ k ≤ rank Φ₀).
+    pub k: usize,
+    /// Weight on the reduced positions (default 100, the lecture's).
+    #[serde(default)]
+    pub q1: Option<f64>,
+    /// Weight on the reduced velocities (default 1e-3).
+    #[serde(default)]
+    pub q2: Option<f64>,
+    /// Weight on the reduced inputs (default 1e-2).
+    #[serde(default)]
+    pub r: Option<f64>,
+    /// `[k_p, k_d]` per unit of joint inertia (`[ω², 2ζω]`) of the joint-space
+    /// term toward the nominal pose in the torque map's null space; joint j
+    /// gets `k_p·I_j`, `k_d·I_j` with I_j = 1/(M⁻¹(q₀))_jj (default `[1e4, 200]`:
+    /// ω = 100 rad/s, ζ = 1; `[0, 0]`: none).
+    #[serde(default)]
+    pub joint_pd: Option<[f64; 2]>,
+}
+
+/// Why the controller part of a config is wrong: `element` names the table
+/// entry (e.g. `poses[2] "squat_3"`).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{element}: {reason}")]
+pub struct SpecError {
+    /// The entry.
+    pub element: String,
+    /// Why.
+    pub reason: String,
+}
+
+fn err(element: impl Into<String>, reason: impl Into<String>) -> SpecError {
+    SpecError {
+        element: element.into(),
+        reason: reason.into(),
+    }
+}
+
+fn positive(element: &str, what: &str, x: Option<f64>, default: f64) -> Result<f64, SpecError> {
+    let v = x.unwrap_or(default);
+    if !(v > 0.0 && v.is_finite()) {
+        return Err(err(element, format!("{what} = {v} must be positive and finite")));
+    }
+    Ok(v)
+}
+
+/// Resolves the controller tables of a config against `model`.
+pub fn resolve(
+    model: &Model,
+    controller: &ControllerSpec,
+    contacts: &[ContactSpec],
+    sets: &[ContactSetSpec],
+    poses: &[PoseSpec],
+) -> Result<ResolvedController, SpecError> {
+    resolve_with_reduced(model, controller, contacts, sets, poses, &[]).map(|r| r.controller)
+}
+
+/// A config's controller tables resolved against a model: the full
+/// controller's design inputs and the `[[reduced]]` controllers.
+#[derive(Clone, Debug)]
+pub struct Resolved {
+    /// Contacts, contact sets, poses and design options.
+    pub controller: ResolvedController,
+    /// The `[[reduced]]` controllers, in config order.
+    pub reduced: Vec<ResolvedReduced>,
+}
+
+/// [`resolve`] with `[[reduced]]` controllers.
+pub fn resolve_with_reduced(
+    model: &Model,
+    controller: &ControllerSpec,
+    contacts: &[ContactSpec],
+    sets: &[ContactSetSpec],
+    poses: &[PoseSpec],
+    reduced: &[ReducedSpec],
+) -> Result<Resolved, SpecError> {
+    if poses.is_empty() {
+        return Err(err("poses", "a [controller] needs at least one [[poses]] entry"));
+    }
+    if sets.is_empty() {
+        return Err(err(
+            "contact_sets",
+            "a [controller] needs at least one [[contact_sets]] entry",
+        ));
+    }
+    let mut rc = Vec::new();
+    for (i, c) in contacts.iter().enumerate() {
+        let el = format!("contacts[{i}] \"{}\"", c.name);
+        if rc.iter().any(|r: &ResolvedContact| r.name == c.name) {
+            return Err(err(el, "duplicate contact name"));
+        }
+        let fname = c.frame.as_deref().unwrap_or(&c.name);
+        let frame = model
+            .frame_id(fname)
+            .ok_or_else(|| err(&el, format!("no frame named \"{fname}\" in robot \"{}\"", model.name)))?;
+        let contact = match c.kind {
+            ContactKind::Flat => Contact::Flat6D { frame },
+            ContactKind::Point => Contact::Point3D { frame },
+        };
+        if c.kind == ContactKind::Point && !c.corners.is_empty() {
+            return Err(err(el, "corners are for flat contacts only"));
+        }
+        if !c.corners.is_empty() && c.corners.len() < 3 {
+            return Err(err(
+                el,
+                format!("a sole needs at least 3 corners, got {}", c.corners.len()),
+            ));
+        }
+        if c.corners.iter().flatten().any(|x| !x.is_finite()) {
+            return Err(err(el, "a corner coordinate is not finite"));
+        }
+        rc.push(ResolvedContact {
+            name: c.name.clone(),
+            contact,
+            corners: c.corners.clone(),
+        });
+    }
+    let mut rs: Vec<(String, Vec<usize>)> = Vec::new();
+    for (i, s) in sets.iter().enumerate() {
+        let el = format!("contact_sets[{i}] \"{}\"", s.name);
+        if rs.iter().any(|(n, _)| *n == s.name) {
+            return Err(err(el, "duplicate set name"));
+        }
+        if s.contacts.is_empty() {
+            return Err(err(el, "a contact set needs at least one contact"));
+        }
+        let mut idx = Vec::new();
+        for n in &s.contacts {
+            let k = rc
+                .iter()
+                .position(|c| c.name == *n)
+                .ok_or_else(|| err(&el, format!("no [[contacts]] entry named \"{n}\"")))?;
+            if idx.contains(&k) {
+                return Err(err(&el, format!("contact \"{n}\" listed twice")));
+            }
+            idx.push(k);
+        }
+        rs.push((s.name.clone(), idx));
+    }
+    if rs.len() > u16::MAX as usize {
+        return Err(err("contact_sets", "too many sets"));
+    }
+    // Joint name → (q index, kind), over the joints with coordinates.
+    let joints: BTreeMap<&str, (usize, JointKind)> = model
+        .bodies
+        .iter()
+        .filter(|b| b.kind != JointKind::FreeFlyer && b.mimic.is_none())
+        .map(|b| (b.joint_name.as_str(), (b.idx_q, b.kind)))
+        .collect();
+    let base_nq = if model.nq >= 7 && model.bodies.first().map(|b| b.kind) == Some(JointKind::FreeFlyer) {
+        7
+    } else {
+        return Err(err(
+            "controller",
+            format!(
+                "robot \"{}\" has no free-flyer base: the controller design needs one (fixed_base = false)",
+                model.name
+            ),
+        ));
+    };
+    let neutral = model.neutral();
+    let mut rp: Vec<ResolvedPose> = Vec::new();
+    for (i, p) in poses.iter().enumerate() {
+        let el = format!("poses[{i}] \"{}\"", p.name);
+        if rp.iter().any(|r| r.name == p.name) {
+            return Err(err(el, "duplicate pose name"));
+        }
+        let set = rs
+            .iter()
+            .position(|(n, _)| *n == p.set)
+            .ok_or_else(|| err(&el, format!("no [[contact_sets]] entry named \"{}\"", p.set)))?;
+        if !p.schedule.is_finite() {
+            return Err(err(el, format!("schedule = {} is not finite", p.schedule)));
+        }
+        if let Some(o) = rp.iter().find(|r| r.set == set && r.schedule == p.schedule) {
+            return Err(err(
+                el,
+                format!(
+                    "schedule = {} repeats that of pose \"{}\" of the same set; entries of a set need distinct values",
+                    p.schedule, o.name
+                ),
+            ));
+        }
+        let mut q = neutral.clone();
+        for (name, &angle) in &p.joints {
+            let &(iq, kind) = joints.get(name.as_str()).ok_or_else(|| {
+                err(
+                    &el,
+                    format!(
+                        "joints: \"{name}\" is not a joint of robot \"{}\" with a coordinate of its own",
+                        model.name
+                    ),
+                )
+            })?;
+            if !angle.is_finite() {
+                return Err(err(&el, format!("joints: \"{name}\" = {angle} is not finite")));
+            }
+            // Continuous joints have one angle coordinate too (README: conventions).
+            let _ = kind;
+            q[iq] = angle;
+        }
+        rp.push(ResolvedPose {
+            name: p.name.clone(),
+            set,
+            schedule: p.schedule,
+            joints: q[base_nq..].to_vec(),
+        });
+    }
+    let el = "controller";
+    let mut options = DesignOptions::default();
+    options.r = positive(el, "r", controller.r, options.r)?;
+    if let Some(rj) = &controller.r_joints {
+        let nu = model.nv - 6;
+        let mut scale = vec![1.0; nu];
+        for (name, &f) in rj {
+            let b = model
+                .bodies
+                .iter()
+                .find(|b| {
+                    b.joint_name == *name && b.kind != JointKind::FreeFlyer && b.mimic.is_none() && b.kind.nv() == 1
+                })
+                .ok_or_else(|| {
+                    err(
+                        el,
+                        format!("r_joints: \"{name}\" is not a 1-DoF joint of robot \"{}\"", model.name),
+                    )
+                })?;
+            if !(f > 0.0 && f.is_finite()) {
+                return Err(err(el, format!("r_joints: \"{name}\" = {f} must be finite and > 0")));
+            }
+            scale[b.idx_v - 6] = f;
+        }
+        options.r_scale = scale;
+    }
+    options.cost = match controller.kind {
+        ControllerKind::Lqr => {
+            if controller.q_com.is_some()
+                || controller.q_momentum.is_some()
+                || controller.q_reg_pos.is_some()
+                || controller.q_reg_vel.is_some()
+            {
+                return Err(err(
+                    el,
+                    "q_com, q_momentum, q_reg_pos and q_reg_vel are weights of kind = \"lqr-momentum\"",
+                ));
+            }
+            let StateCost::Joint { q_pos, q_vel } = StateCost::JOINT_DEFAULT else {
+                return Err(err(el, "internal: joint default"));
+            };
+            StateCost::Joint {
+                q_pos: positive(el, "q_pos", controller.q_pos, q_pos)?,
+                q_vel: positive(el, "q_vel", controller.q_vel, q_vel)?,
+            }
+        }
+        ControllerKind::LqrMomentum => {
+            if controller.q_pos.is_some() || controller.q_vel.is_some() {
+                return Err(err(el, "q_pos and q_vel are weights of kind = \"lqr\"; lqr-momentum takes q_com, q_momentum, q_reg_pos, q_reg_vel"));
+            }
+            let d = MomentumWeights::default();
+            let w = MomentumWeights {
+                q_com: controller.q_com.unwrap_or(d.q_com),
+                q_g: controller.q_momentum.unwrap_or(d.q_g),
+                reg_base_pos: positive(el, "q_reg_pos", controller.q_reg_pos, d.reg_base_pos)?,
+                reg_joint_pos: positive(el, "q_reg_pos", controller.q_reg_pos, d.reg_joint_pos)?,
+                reg_base_vel: positive(el, "q_reg_vel", controller.q_reg_vel, d.reg_base_vel)?,
+                reg_joint_vel: positive(el, "q_reg_vel", controller.q_reg_vel, d.reg_joint_vel)?,
+            };
+            if w.q_com
+                .iter()
+                .chain(w.q_g.iter())
+                .any(|x| !(x.is_finite() && *x >= 0.0))
+            {
+                return Err(err(el, "q_com and q_momentum must be finite and ≥ 0"));
+            }
+            StateCost::Momentum(w)
+        }
+    };
+    options.method = match controller.design {
+        DesignKind::Continuous => SampledDesign::ContinuousChecked,
+        DesignKind::Discrete => SampledDesign::Dare,
+    };
+    for (what, w) in [("q_cop", controller.q_cop), ("q_slide", controller.q_slide)] {
+        if let Some(w) = w {
+            if !(w >= 0.0 && w.is_finite()) {
+                return Err(err(el, format!("{what} = {w} must be finite and ≥ 0")));
+            }
+        }
+    }
+    options.wrench = crate::control::wrench::WrenchWeights {
+        q_cop: controller.q_cop.unwrap_or(0.0),
+        q_slide: controller.q_slide.unwrap_or(0.0),
+    };
+    options.epsilon = positive(el, "epsilon", controller.epsilon, options.epsilon)?;
+    options.dt = Some(positive(el, "dt", controller.dt, options.dt.unwrap_or(1e-3))?);
+    let mut rr: Vec<ResolvedReduced> = Vec::new();
+    for (i, r) in reduced.iter().enumerate() {
+        let el = format!("reduced[{i}] \"{}\"", r.name);
+        if rr.iter().any(|x| x.name == r.name) {
+            return Err(err(el, "duplicate reduced controller name"));
+        }
+        if r.name.is_empty()
+            || !r.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+            || r.name.starts_with(|c: char| c.is_ascii_digit())
+        {
+            return Err(err(
+                el,
+                "name must be an identifier: ASCII letters, digits and '_', not starting with a digit",
+            ));
+        }
+        let pose = rp
+            .iter()
+            .position(|p| p.name == r.pose)
+            .ok_or_else(|| err(&el, format!("no [[poses]] entry named \"{}\"", r.pose)))?;
+        if r.k == 0 {
+            return Err(err(el, "k must be at least 1"));
+        }
+        let d = crate::reduce::ReducedLqrOptions::default();
+        let joint_pd = match r.joint_pd {
+            None => d.joint_pd,
+            Some([kp, kd]) if kp == 0.0 && kd == 0.0 => None,
+            Some([kp, kd]) if kp >= 0.0 && kd >= 0.0 && kp.is_finite() && kd.is_finite() => Some((kp, kd)),
+            Some(pd) => return Err(err(el, format!("joint_pd = {pd:?} must be finite and ≥ 0"))),
+        };
+        let method = match controller.design {
+            DesignKind::Continuous => SampledDesign::ContinuousChecked,
+            DesignKind::Discrete => SampledDesign::Dare,
+        };
+        let options = crate::reduce::ReducedLqrOptions {
+            k: r.k,
+            q1: positive(&el, "q1", r.q1, d.q1)?,
+            q2: positive(&el, "q2", r.q2, d.q2)?,
+            r: positive(&el, "r", r.r, d.r)?,
+            dt: options.dt,
+            method,
+            joint_pd,
+            epsilon: options.epsilon,
+            ..d
+        };
+        rr.push(ResolvedReduced {
+            name: r.name.clone(),
+            pose,
+            options,
+        });
+    }
+    Ok(Resolved {
+        controller: ResolvedController {
+            contacts: rc,
+            sets: rs,
+            poses: rp,
+            options,
+        },
+        reduced: rr,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::urdf::{load, LoadOptions};
+
+    fn humanoid() -> Model {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/robots/humanoid38.urdf");
+        load(path, &LoadOptions::default()).expect("humanoid38 loads")
+    }
+
+    fn soles() -> Vec<ContactSpec> {
+        ["l_sole", "r_sole"]
+            .iter()
+            .map(|n| ContactSpec {
+                name: n.to_string(),
+                frame: None,
+                kind: ContactKind::Flat,
+                corners: vec![],
+            })
+            .collect()
+    }
+
+    fn double() -> Vec<ContactSetSpec> {
+        vec![ContactSetSpec {
+            name: "double".into(),
+            contacts: vec!["l_sole".into(), "r_sole".into()],
+        }]
+    }
+
+    fn pose(name: &str, schedule: f64, joints: &[(&str, f64)]) -> PoseSpec {
+        PoseSpec {
+            name: name.into(),
+            set: "double".into(),
+            schedule,
+            joints: joints.iter().map(|(n, a)| (n.to_string(), *a)).collect(),
+        }
+    }
+
+    #[test]
+    fn spec_resolves_humanoid38() {
+        let m = humanoid();
+        let r = resolve(
+            &m,
+            &ControllerSpec::default(),
+            &soles(),
+            &double(),
+            &[pose("stand", 0.0, &[])],
+        )
+        .unwrap();
+        assert_eq!(r.sets, vec![("double".to_string(), vec![0, 1])]);
+        assert_eq!(r.poses[0].joints.len(), m.nq - 7);
+        assert_eq!(r.options, DesignOptions::default());
+        let mom = ControllerSpec {
+            kind: ControllerKind::LqrMomentum,
+            q_com: Some([1.0, 2.0, 3.0]),
+            ..Default::default()
+        };
+        let r = resolve(&m, &mom, &soles(), &double(), &[pose("stand", 0.0, &[])]).unwrap();
+        assert!(matches!(r.options.cost, StateCost::Momentum(w) if w.q_com == [1.0, 2.0, 3.0]));
+        let bad = ControllerSpec {
+            q_pos: Some(1.0),
+            ..mom
+        };
+        assert!(resolve(&m, &bad, &soles(), &double(), &[pose("stand", 0.0, &[])])
+            .unwrap_err()
+            .reason
+            .contains("lqr-momentum"));
+        let knee = m.bodies.iter().find(|b| b.joint_name.contains("knee")).unwrap();
+        let r = resolve(
+            &m,
+            &ControllerSpec::default(),
+            &soles(),
+            &double(),
+            &[pose("bent", 1.0, &[(&knee.joint_name, 0.4)])],
+        )
+        .unwrap();
+        assert_eq!(r.poses[0].joints[knee.idx_q - 7], 0.4);
+        // r_joints: the factor at the joint's torque index, 1 elsewhere.
+        let rj = ControllerSpec {
+            r_joints: Some([(knee.joint_name.clone(), 100.0)].into_iter().collect()),
+            ..Default::default()
+        };
+        let r = resolve(&m, &rj, &soles(), &double(), &[pose("stand", 0.0, &[])]).unwrap();
+        assert_eq!(r.options.r_scale.len(), m.nv - 6);
+        assert_eq!(r.options.r_scale[knee.idx_v - 6], 100.0);
+        assert_eq!(r.options.r_scale.iter().filter(|x| **x == 1.0).count(), m.nv - 7);
+    }
+
+    #[test]
+    fn spec_errors_name_the_entry() {
+        let m = humanoid();
+        let c = ControllerSpec::default();
+        let e = resolve(
+            &m,
+            &c,
+            &soles(),
+            &double(),
+            &[pose("p", 0.0, &[("no_such_joint", 0.1)])],
+        )
+        .unwrap_err();
+        assert!(
+            e.element == "poses[0] \"p\"" && e.reason.contains("no_such_joint"),
+            "{e}"
+        );
+        let e = resolve(&m, &c, &soles(), &double(), &[pose("a", 0.0, &[]), pose("b", 0.0, &[])]).unwrap_err();
+        assert!(e.reason.contains("distinct"), "{e}");
+        let mut bad = soles();
+        bad[1].frame = Some("r_soel".into());
+        let e = resolve(&m, &c, &bad, &double(), &[pose("p", 0.0, &[])]).unwrap_err();
+        assert!(
+            e.element.starts_with("contacts[1]") && e.reason.contains("r_soel"),
+            "{e}"
+        );
+        let sets = vec![ContactSetSpec {
+            name: "double".into(),
+            contacts: vec!["l_sole".into(), "left".into()],
+        }];
+        let e = resolve(&m, &c, &soles(), &sets, &[pose("p", 0.0, &[])]).unwrap_err();
+        assert!(e.reason.contains("\"left\""), "{e}");
+        let e = resolve(
+            &m,
+            &ControllerSpec {
+                r: Some(-1.0),
+                ..c.clone()
+            },
+            &soles(),
+            &double(),
+            &[pose("p", 0.0, &[])],
+        )
+        .unwrap_err();
+        assert!(e.reason.contains("r = -1"), "{e}");
+        let bad_rj = |n: &str, f: f64| ControllerSpec {
+            r_joints: Some([(n.to_string(), f)].into_iter().collect()),
+            ..Default::default()
+        };
+        let e = resolve(
+            &m,
+            &bad_rj("no_such_joint", 2.0),
+            &soles(),
+            &double(),
+            &[pose("p", 0.0, &[])],
+        )
+        .unwrap_err();
+        assert!(
+            e.element == "controller" && e.reason.contains("r_joints") && e.reason.contains("no_such_joint"),
+            "{e}"
+        );
+        let knee = m
+            .bodies
+            .iter()
+            .find(|b| b.joint_name.contains("knee"))
+            .unwrap()
+            .joint_name
+            .clone();
+        let e = resolve(&m, &bad_rj(&knee, 0.0), &soles(), &double(), &[pose("p", 0.0, &[])]).unwrap_err();
+        assert!(e.reason.contains("> 0"), "{e}");
+        let e = resolve(&m, &c, &soles(), &double(), &[]).unwrap_err();
+        assert!(e.reason.contains("[[poses]]"), "{e}");
+        let mut two = soles();
+        two[0].corners = vec![[0.0; 3]; 2];
+        let e = resolve(&m, &c, &two, &double(), &[pose("p", 0.0, &[])]).unwrap_err();
+        assert!(e.reason.contains("3 corners"), "{e}");
+        // The contact-wrench weights: default 0, ≥ 0, either kind.
+        let ok = resolve(&m, &c, &soles(), &double(), &[pose("p", 0.0, &[])]).unwrap();
+        assert!(ok.options.wrench.is_zero());
+        let w = ControllerSpec {
+            q_cop: Some(1e4),
+            q_slide: Some(2.0),
+            ..c.clone()
+        };
+        let ok = resolve(&m, &w, &soles(), &double(), &[pose("p", 0.0, &[])]).unwrap();
+        assert_eq!((ok.options.wrench.q_cop, ok.options.wrench.q_slide), (1e4, 2.0));
+        let e = resolve(
+            &m,
+            &ControllerSpec {
+                q_slide: Some(-1.0),
+                ..c.clone()
+            },
+            &soles(),
+            &double(),
+            &[pose("p", 0.0, &[])],
+        )
+        .unwrap_err();
+        assert!(e.reason.contains("q_slide = -1"), "{e}");
+    }
+}
