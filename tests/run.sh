@@ -5,6 +5,10 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 
+echo "== formatting and lints =="
+cargo fmt --all --check
+cargo clippy --workspace --all-targets --release -- -D warnings
+
 echo "== oracle venv (Pinocchio, SciPy, example-robot-data) =="
 # Configs name pip-installed robots as ${EXAMPLE_ROBOT_DATA}/... (never copied here).
 EXAMPLE_ROBOT_DATA="$(bash tests/oracle/run.sh --robots-dir)"

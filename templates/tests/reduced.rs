@@ -111,7 +111,7 @@ fn reduced_equivalence_with_the_engine() {
             let got = g.step(
                 &q,
                 &v,
-                &mut vec![0.0; generated::NV],
+                &mut [0.0; generated::NV],
                 &mut vec![0.0; 2 * g.k],
                 &mut vec![0.0; g.k],
                 &mut out,

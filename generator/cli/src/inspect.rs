@@ -81,8 +81,8 @@ pub fn run(robot: &RobotArgs, as_json: bool) -> Result<(), Box<dyn std::error::E
         model.total_mass()
     );
     println!(
-        "{:>3} {:<28} {:<11} {:<22} {:>9} {:>9} {:>9} {:>8} {:>8}  {}",
-        "#", "joint", "type", "axis", "mass", "lower", "upper", "vel", "effort", "parent link -> link"
+        "{:>3} {:<28} {:<11} {:<22} {:>9} {:>9} {:>9} {:>8} {:>8}  parent link -> link",
+        "#", "joint", "type", "axis", "mass", "lower", "upper", "vel", "effort"
     );
     for (i, b) in model.bodies.iter().enumerate() {
         let (kind, axis) = kind_str(&b.kind);

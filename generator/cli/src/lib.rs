@@ -193,7 +193,7 @@ where
     I: IntoIterator<Item = T>,
     T: Into<OsString> + Clone,
 {
-    let cli = Cli::try_parse_from(args).map_err(|e| {
+    let cli = Cli::try_parse_from(args).inspect_err(|e| {
         // Help and version are not errors.
         if matches!(
             e.kind(),
@@ -202,7 +202,6 @@ where
             let _ = e.print();
             std::process::exit(0);
         }
-        e
     })?;
     match cli.command {
         Command::Inspect { robot, json } => inspect::run(&robot, json),

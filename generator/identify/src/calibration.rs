@@ -29,6 +29,7 @@
 //!   parallel) the condition number is ≈ 1e2 from 5 poses on and all 12
 //!   offsets of humanoid38's legs come out to 0.01–0.06° (IMU 0.01°) or
 //!   0.1° from 40 poses (IMU 0.1°).
+//!
 //! Offsets of joints not between the base and the soles (torso, arms,
 //! head) do not enter these constraints and are not estimated.
 

@@ -123,7 +123,6 @@ pub fn read_log(path: impl AsRef<Path>) -> Result<Log, IdentifyError> {
 /// `(v, θ̈)` at every sample with a full window, by the quadratic fit of
 /// the module doc over `2·half_window + 1` samples. Returns the index of
 /// the first kept sample and the derivatives.
-#[allow(clippy::type_complexity)]
 pub fn differentiate(
     model: &Model,
     t: &[f64],
@@ -227,11 +226,7 @@ pub fn to_samples(
     let has_tau = all(&|s| s.tau.is_some());
     let has_w = all(&|s| s.wrenches.is_some());
     let mut split = ForceSplit::with_joints(model, contacts, |name| {
-        has_tau
-            && log
-                .measured_joints
-                .as_ref()
-                .map_or(true, |m| m.iter().any(|x| x == name))
+        has_tau && log.measured_joints.as_ref().is_none_or(|m| m.iter().any(|x| x == name))
     });
     if let Some(m) = &log.measured_joints {
         for name in m {

@@ -120,7 +120,7 @@ pub fn true_robot(cad: &Model, seed: u64, max_shift: f64) -> TrueRobot {
     let mut joint_offsets = vec![0.0; cad.nq.saturating_sub(7)];
     for iq in leg_joints(cad) {
         let name = &joint_body(cad, iq).map(|b| b.joint_name.clone()).unwrap_or_default();
-        let mut g = SplitMix::new(seed ^ fnv(name) ^ 0x0FF5_E7);
+        let mut g = SplitMix::new(seed ^ fnv(name) ^ 0x0FF5E7);
         let mag = g.uniform(1.0, 3.0).to_radians();
         joint_offsets[iq - 7] = if g.uniform(0.0, 1.0) < 0.5 { -mag } else { mag };
     }

@@ -47,7 +47,6 @@ const PADE13: [f64; 14] = [
 ];
 
 // The published constants, digit for digit.
-#[allow(clippy::excessive_precision)]
 /// `θ_m`: the largest 1-norm for which the degree-m Padé approximant
 /// meets unit roundoff in backward error (Higham 2005, Table 2.3).
 const THETA: [(usize, f64); 4] = [
@@ -56,7 +55,6 @@ const THETA: [(usize, f64); 4] = [
     (7, 9.504178996162932e-1),
     (9, 2.097847961257068e0),
 ];
-#[allow(clippy::excessive_precision)]
 const THETA13: f64 = 5.371920351148152e0;
 
 /// Matrix exponential `e^A` (Higham 2005, scaling and squaring, Padé 13).

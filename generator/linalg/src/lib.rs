@@ -25,8 +25,6 @@
 //! is retried on a reflected matrix (see [`real_schur`]).
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
-// Checks are written as `!(x < tol)` on purpose: a NaN must fail them.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod care;
 pub mod dare;
@@ -121,7 +119,6 @@ pub fn cholesky(what: &'static str, m: &DMatrix<f64>) -> Result<Cholesky<f64, Dy
 /// Validated `(A, B, Q, R)` of a Riccati problem: `A` n×n, `B` n×m, `Q`
 /// n×n symmetric, `R` m×m symmetric positive definite, all finite.
 /// Returns `(n, m, Q_sym, R_sym, chol(R))`.
-#[allow(clippy::type_complexity)]
 pub fn check_riccati_inputs(
     a: &DMatrix<f64>,
     b: &DMatrix<f64>,

@@ -36,7 +36,6 @@ pub struct Row {
 /// Runs the table: each controller settles once, then each scenario is run
 /// at its force and bisected to `tol` N. `progress` is called after each
 /// cell.
-#[allow(clippy::too_many_arguments)]
 pub fn run<'m>(
     model: &'m Model,
     q0: &[f64],

@@ -505,7 +505,11 @@ pub fn run(
         opts,
         T_END,
         &mut pol,
-        |t| (0..n).map(|i| i == sw && t >= T_LIFT && t < T_BACK + 0.05).collect(),
+        |t| {
+            (0..n)
+                .map(|i| i == sw && (T_LIFT..T_BACK + 0.05).contains(&t))
+                .collect()
+        },
         |sim| {
             let qr = cs
                 .reference(model, c, sim.t, &mut ws2)
@@ -522,7 +526,7 @@ pub fn run(
                 handover = loads[sw].0;
             }
             tick += 1;
-            if trace && tick % 20 == 0 {
+            if trace && tick.is_multiple_of(20) {
                 let mut line = format!(
                     "t {:.3} com_err {:+.4} {:+.4} {:+.4}",
                     sim.t,

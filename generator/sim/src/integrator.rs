@@ -323,7 +323,7 @@ impl<'m> Sim<'m> {
 
     /// Runs the policy if this step is a control tick.
     fn control(&mut self, policy: &mut dyn Policy) -> Result<(), SimError> {
-        if self.steps % self.ratio != 0 {
+        if !self.steps.is_multiple_of(self.ratio) {
             return Ok(());
         }
         let (mut qm, mut vm) = (self.q.clone(), self.v.clone());
@@ -449,7 +449,7 @@ impl<'m> Sim<'m> {
                 continue;
             };
             // Along the stop's normal (sign·θ̇ is the rate into the joint range).
-            let f = JOINT_STOP.k * depth + JOINT_STOP.d * sign * w * -1.0;
+            let f = JOINT_STOP.k * depth + -(JOINT_STOP.d * sign * w);
             if f <= 0.0 {
                 continue;
             }

@@ -19,8 +19,6 @@
 //! (the PNGs of the benchmark, the gain tables and the reduced modes).
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
-// Checks are written as `!(x < tol)` on purpose: a NaN must fail them.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod benchmark;
 pub mod contact;

@@ -511,11 +511,11 @@ impl<'m> Bench<'m> {
                 break;
             }
             k += 1;
-            if k % every == 0 {
+            if k.is_multiple_of(every) {
                 let e = err(sim.com());
                 peak = peak.max(e);
                 trace.push((sim.t - start, e));
-                if k % (10 * every) == 0 {
+                if k.is_multiple_of(10 * every) {
                     let q0 = &self.sim_q0;
                     frames.push((
                         sim.t - start,

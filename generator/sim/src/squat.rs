@@ -299,7 +299,7 @@ pub fn run(
             break;
         }
         k += 1;
-        if sim.t < ts || k % every != 0 {
+        if sim.t < ts || !k.is_multiple_of(every) {
             continue;
         }
         let r = sq

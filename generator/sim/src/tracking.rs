@@ -165,7 +165,6 @@ pub struct TrackRun<'m> {
 /// Runs `policy` from `q0` at rest until `t_end` with the push scenarios'
 /// fall rules (feet flagged by `swing(t)` are not checked), calling
 /// `sample` every control tick.
-#[allow(clippy::too_many_arguments)]
 pub fn run_tracking<'m>(
     model: &'m Model,
     q0: Vec<f64>,
@@ -204,7 +203,7 @@ pub fn run_tracking<'m>(
             break;
         }
         k += 1;
-        if k % every == 0 {
+        if k.is_multiple_of(every) {
             sample(&mut sim);
         }
     }

@@ -52,7 +52,7 @@ fn constrained_phi_annihilates_the_contact_jacobian() {
         // points on one rigid sole) is outside the range of J_c.
         let v0 = DVector::from_vec(random_vec(model.nv, 1.0, &mut r));
         let (mut jc, mut drift) = (Vec::new(), Vec::new());
-        contact_jacobian(&model, &mut data, &q, &v0.as_slice().to_vec(), &c, &mut jc, &mut drift);
+        contact_jacobian(&model, &mut data, &q, v0.as_slice(), &c, &mut jc, &mut drift);
         let j = nalgebra::DMatrix::from_row_slice(drift.len(), model.nv, &jc);
         let jpinv = j.clone().pseudo_inverse(1e-12).expect("pinv");
         let v = (&v0 - &jpinv * (&j * &v0)).as_slice().to_vec();
@@ -63,7 +63,8 @@ fn constrained_phi_annihilates_the_contact_jacobian() {
         let scale = cd.phi_mat.amax() * cd.jc.amax();
         assert!(pj.amax() < 1e-9 * scale, "points={points}: |Φ Jᵀ| = {:e}", pj.amax());
         assert!(jp.amax() < 1e-9 * scale, "points={points}: |J Φ| = {:e}", jp.amax());
-        let expect_rank = if points { 12 } else { 12 };
+        // Two soles: 12 independent rows, as 6-D contacts or as 4 corner points each.
+        let expect_rank = 12;
         assert_eq!(cd.rank, expect_rank, "points={points}");
         // Any torque: J θ̈ + J̇ θ̇ = 0.
         let tau = random_vec(model.nv - 6, 50.0, &mut r);

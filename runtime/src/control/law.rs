@@ -92,7 +92,6 @@ fn zero<T: Real>(tau: &mut [T]) {
 /// degenerate quaternion in q) or `Ok(Status::SafeTorqueOffOutput)`
 /// (non-finite τ) with `tau` all zero; `Err` for wrong lengths, an unknown
 /// set or a malformed selected entry, also with `tau` all zero.
-#[allow(clippy::too_many_arguments)]
 pub fn step<T: Real>(
     table: &[GainEntry<'_, T>],
     layout: &[Coord],
@@ -111,7 +110,6 @@ pub fn step<T: Real>(
     r
 }
 
-#[allow(clippy::too_many_arguments)]
 fn step_unguarded<T: Real>(
     table: &[GainEntry<'_, T>],
     layout: &[Coord],
@@ -332,7 +330,7 @@ mod tests {
     }
 
     #[test]
-    #[allow(clippy::needless_range_loop)] // the reference is written with indices on purpose
+    // The reference is written with indices on purpose.
     fn law_single_entry_is_tau0_minus_kx() {
         let mut rng = Rng::new(1);
         let d = random_data(&mut rng);

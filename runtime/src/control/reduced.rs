@@ -84,7 +84,6 @@ impl<T: Real> ReducedGains<'_, T> {
     /// One tick on slices: `scratch` holds Δθ (NV), `z` (2k), `u` (k).
     /// Statuses and errors as [`super::step`]: non-finite input or output
     /// gives all-zero torques and `SafeTorqueOff…`; an `Err` zeroes them too.
-    #[allow(clippy::too_many_arguments)]
     pub fn step(
         &self,
         q: &[T],

@@ -24,9 +24,6 @@
 //!
 //! No function panics on bad input; all return errors.
 
-// Checks are written as `!(x < tol)` on purpose: a NaN must fail them.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
-
 pub mod cop;
 pub mod costs;
 pub mod design;

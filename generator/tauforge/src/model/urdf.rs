@@ -1407,7 +1407,6 @@ fn check_free_flyer(
 }
 
 #[cfg(test)]
-#[allow(clippy::needless_range_loop)] // index loops read best for matrices
 mod tests {
     use super::*;
     use crate::model::pose::{mat_mul, mat_vec, skew, transpose};

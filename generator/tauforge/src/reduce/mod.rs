@@ -22,9 +22,6 @@
 //!
 //! No function panics on bad input; all return [`ReduceError`].
 
-// Checks are written as `!(x < tol)` on purpose: a NaN must fail them.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
-
 pub mod design;
 pub mod law;
 pub mod reduced_lqr;
