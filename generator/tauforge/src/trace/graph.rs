@@ -39,8 +39,7 @@
 
 use super::float::{fold_bin, fold_un, Precision};
 pub use super::ops::{BinOp, UnOp};
-use std::collections::HashMap;
-use std::hash::{BuildHasherDefault, Hasher};
+use rustc_hash::FxHashMap;
 
 /// Index of a node in a [`Graph`] (or of an instruction in a
 /// [`Program`]): operands always have smaller indices than their users.
@@ -124,54 +123,17 @@ enum Key {
     Un(UnOp, u32),
 }
 
-/// FxHash (rustc's hasher): the keys are small integers we produce
-/// ourselves, so a DoS-resistant hasher only costs time.
-#[derive(Default, Clone, Copy)]
-pub(crate) struct FxHasher(u64);
-
-impl Hasher for FxHasher {
-    #[inline(always)]
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.add(b as u64);
-        }
-    }
-    #[inline(always)]
-    fn write_u8(&mut self, i: u8) {
-        self.add(i as u64);
-    }
-    #[inline(always)]
-    fn write_u32(&mut self, i: u32) {
-        self.add(i as u64);
-    }
-    #[inline(always)]
-    fn write_u64(&mut self, i: u64) {
-        self.add(i);
-    }
-    #[inline(always)]
-    fn write_usize(&mut self, i: usize) {
-        self.add(i as u64);
-    }
-    #[inline(always)]
-    fn finish(&self) -> u64 {
-        self.0
-    }
-}
-
-impl FxHasher {
-    #[inline(always)]
-    fn add(&mut self, x: u64) {
-        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-}
-
 /// Records nodes while the engine runs: applies the exact simplifications
 /// and shares identical nodes. Node ids are creation order, so the graph is
 /// topologically sorted by construction and numbering is deterministic.
 pub(crate) struct Builder {
     pub(crate) precision: Precision,
     nodes: Vec<Op>,
-    intern: HashMap<Key, u32, BuildHasherDefault<FxHasher>>,
+    /// Node sharing. FxHash (rustc-hash): the keys are small integers we
+    /// produce ourselves, so a DoS-resistant hasher only costs time; the
+    /// map is only looked up, never iterated, so the hasher cannot change
+    /// the graph.
+    intern: FxHashMap<Key, u32>,
     pub(crate) inputs: Vec<InputGroup>,
 }
 
@@ -180,7 +142,7 @@ impl Builder {
         Builder {
             precision,
             nodes: Vec::new(),
-            intern: HashMap::default(),
+            intern: FxHashMap::default(),
             inputs: Vec::new(),
         }
     }
