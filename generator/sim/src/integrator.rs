@@ -34,6 +34,7 @@ use tauforge::engine::rnea::nonlinear_effects;
 use tauforge::engine::spatial::Se3;
 use tauforge::engine::Data;
 use tauforge::model::Model;
+use tauforge::rng::SplitMix64;
 
 /// A foot: a frame and its corner points in that frame.
 #[derive(Clone, Debug, PartialEq)]
@@ -169,31 +170,23 @@ pub struct StepInfo {
     pub soles: Vec<Se3<f64>>,
 }
 
-/// A tiny seeded generator (splitmix64) with Box–Muller normals, so noise
-/// is reproducible without a dependency.
+/// The noise source: the workspace's SplitMix64 (state = the seed) and
+/// its Box–Muller pairs, the second normal of each pair kept for the next
+/// call, so noise is reproducible without a dependency.
 #[derive(Clone, Debug)]
-struct Rng(u64, Option<f64>);
+struct Rng {
+    bits: SplitMix64,
+    spare: Option<f64>,
+}
 
 impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self) -> f64 {
-        ((self.next_u64() >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
     fn normal(&mut self) -> f64 {
-        if let Some(x) = self.1.take() {
+        if let Some(x) = self.spare.take() {
             return x;
         }
-        let (u1, u2) = (self.uniform(), self.uniform());
-        let r = (-2.0 * u1.ln()).sqrt();
-        let th = 2.0 * core::f64::consts::PI * u2;
-        self.1 = Some(r * th.sin());
-        r * th.cos()
+        let (c, s) = self.bits.normal_pair();
+        self.spare = Some(s);
+        c
     }
 }
 
@@ -299,7 +292,10 @@ impl<'m> Sim<'m> {
             corners,
             steps: 0,
             ratio: r.round() as u64,
-            rng: Rng(seed, None),
+            rng: Rng {
+                bits: SplitMix64::from_state(seed),
+                spare: None,
+            },
             jbuf: vec![0.0; 6 * model.nv],
             jc: vec![0.0; 3 * model.nv],
             a: DMatrix::zeros(model.nv, model.nv),

@@ -20,7 +20,9 @@
 //!   from the constrained inverse inertia `Φ₀`, their stiffness and LQR;
 //! - [`config`]: what to generate ([`Config`], the TOML schema) and the
 //!   pipeline design → trace → emit → write;
-//! - [`verify`]: the bit-for-bit comparison the emitted crates' tests run.
+//! - [`verify`]: the bit-for-bit comparison the emitted crates' tests run;
+//! - [`rng`]: the seeded SplitMix64 of the stiffness fit, the simulator's
+//!   noise and the synthetic identification data.
 //!
 //! ```no_run
 //! use tauforge::model::urdf::{load, LoadOptions};
@@ -42,6 +44,7 @@ pub mod emit;
 pub mod engine;
 pub mod model;
 pub mod reduce;
+pub mod rng;
 pub mod trace;
 pub mod verify;
 

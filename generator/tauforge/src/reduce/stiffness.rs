@@ -47,6 +47,7 @@ use crate::engine::data::Data;
 use crate::engine::kinematics::{forward_kinematics, frame_placement};
 use crate::engine::spatial::{mul_mtm, mul_mtv, sub3, Se3};
 use crate::model::Model;
+use crate::rng::SplitMix64;
 use nalgebra::{DMatrix, DVector};
 use tauforge_linalg::svd::singular_values;
 
@@ -71,7 +72,8 @@ pub struct StiffnessOptions {
     pub amplitude: f64,
     /// Where the displacements come from. Default [`PoseSampling::Modal`].
     pub sampling: PoseSampling,
-    /// Seed of the deterministic generator (SplitMix64). Default 1.
+    /// State of the deterministic generator ([`SplitMix64::from_state`]), uniform
+    /// draws in `[−1, 1)`. Default 1.
     pub seed: u64,
     /// [`StiffnessFit::settled_after`] is the first pose count from which
     /// every fit is within this relative distance of the final one.
@@ -127,20 +129,6 @@ pub struct StiffnessFit {
     pub q_samples: DMatrix<f64>,
     /// The samples `uᵢ` (n × k rows).
     pub u_samples: DMatrix<f64>,
-}
-
-/// SplitMix64 (Steele, Lea & Flood 2014), uniform in `[−1, 1]`.
-struct SplitMix(u64);
-
-impl SplitMix {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    }
 }
 
 /// The Galerkin stiffness `−M̂ŪᵀΓŪ` (k × k) of the linearization's `Γ`.
@@ -299,13 +287,13 @@ pub fn fit_stiffness(
         PoseSampling::ConstraintNullSpace => red.modes.clone(),
     };
     let t0 = DVector::from_column_slice(tau0);
-    let mut rng = SplitMix(opts.seed);
+    let mut rng = SplitMix64::from_state(opts.seed);
     let mut qs = DMatrix::zeros(n, k);
     let mut us = DMatrix::zeros(n, k);
     let (mut contact_max, mut it_max, mut static_max) = (0.0f64, 0usize, 0.0f64);
     let mut start = vec![0.0; model.nq];
     for p in 0..pairs {
-        let s = DVector::from_fn(basis.ncols(), |_, _| opts.amplitude * rng.next());
+        let s = DVector::from_fn(basis.ncols(), |_, _| opts.amplitude * rng.uniform(-1.0, 1.0));
         let d = &basis * s;
         for (j, sign) in [1.0, -1.0].into_iter().enumerate() {
             let i = 2 * p + j;
