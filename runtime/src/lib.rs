@@ -9,6 +9,8 @@
 //! [`control`] is the control tick τ = τ₀ − K·x (chart, gain-table lookup,
 //! interpolation, saturation, safe torque off) that the engine side and the
 //! emitted crates both call, on [`Real`] (`f32`/`f64`) only.
+//!
+//! [`rotation`] is the quaternion → rotation matrix both sides use.
 #![no_std]
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
@@ -17,6 +19,7 @@
 extern crate std;
 
 pub mod control;
+pub mod rotation;
 pub mod scalar;
 
 pub use control::Real;

@@ -3,36 +3,12 @@
 
 use super::real::Real;
 use super::{check_len, dims, Coord, TickError};
+use crate::rotation::quat_to_rot;
 
 /// Below this (relative) size the small-angle series are used. The dropped
 /// terms are O(ε⁴) ≈ 1e-16 relative, below `f64` rounding (and far below
 /// `f32`'s), so one threshold serves both types.
 const SMALL: f64 = 1e-4;
-
-/// Rotation matrix of a unit quaternion [x y z w] (Eigen's formula, the
-/// same as the engine's `quat_to_rot`).
-#[inline(always)]
-fn rot<T: Real>(q: [T; 4]) -> [[T; 3]; 3] {
-    let [x, y, z, w] = q;
-    let tx = x + x;
-    let ty = y + y;
-    let tz = z + z;
-    let twx = tx * w;
-    let twy = ty * w;
-    let twz = tz * w;
-    let txx = tx * x;
-    let txy = ty * x;
-    let txz = tz * x;
-    let tyy = ty * y;
-    let tyz = tz * y;
-    let tzz = tz * z;
-    let one = T::one();
-    [
-        [one - (tyy + tzz), txy - twz, txz + twy],
-        [txy + twz, one - (txx + tzz), tyz - twx],
-        [txz - twy, tyz + twx, one - (txx + tyy)],
-    ]
-}
 
 /// Hamilton product a ⊗ b of quaternions [x y z w] (scalar last), so that
 /// R(a ⊗ b) = R(a)·R(b).
@@ -168,7 +144,7 @@ pub fn difference<T: Real>(layout: &[Coord], q0: &[T], q: &[T], out_dq: &mut [T]
                 let &[px, py, pz, ax, ay, az, aw] = take::<T, 7>(&mut q, "q")?;
                 let o = take_mut::<T, 6>(&mut out, "out_dq")?;
                 let a = normalized([ax, ay, az, aw])?;
-                let r0 = rot([a0x, a0y, a0z, a0w]);
+                let r0 = quat_to_rot(a0x, a0y, a0z, a0w);
                 let (dx, dy, dz) = (px - p0x, py - p0y, pz - p0z);
                 let [c0, c1, c2] = r0;
                 // R₀ᵀ·d: row i of R₀ᵀ is column i of R₀.
@@ -219,7 +195,7 @@ pub fn integrate_chart<T: Real>(layout: &[Coord], q0: &[T], dq: &[T], out_q: &mu
                 let &[p0x, p0y, p0z, a0x, a0y, a0z, a0w] = take::<T, 7>(&mut q0, "q0")?;
                 let &[dx, dy, dz, wx, wy, wz] = take::<T, 6>(&mut dq, "dq")?;
                 let o = take_mut::<T, 7>(&mut out, "out_q")?;
-                let [r0, r1, r2] = rot([a0x, a0y, a0z, a0w]);
+                let [r0, r1, r2] = quat_to_rot(a0x, a0y, a0z, a0w);
                 let px = p0x + (r0[0] * dx + r0[1] * dy + r0[2] * dz);
                 let py = p0y + (r1[0] * dx + r1[1] * dy + r1[2] * dz);
                 let pz = p0z + (r2[0] * dx + r2[1] * dy + r2[2] * dz);
@@ -479,9 +455,10 @@ mod tests {
             let q = random_q(&mut rng);
             let mut d = [0.0; NV];
             difference(&LAYOUT, &q0, &q, &mut d).unwrap();
-            let r0 = rot([q0[3], q0[4], q0[5], q0[6]]);
-            let r = rot([q[3], q[4], q[5], q[6]]);
-            let e = rot(exp_quat([d[3], d[4], d[5]]));
+            let r0 = quat_to_rot(q0[3], q0[4], q0[5], q0[6]);
+            let r = quat_to_rot(q[3], q[4], q[5], q[6]);
+            let [ex, ey, ez, ew] = exp_quat([d[3], d[4], d[5]]);
+            let e = quat_to_rot(ex, ey, ez, ew);
             for i in 0..3 {
                 for j in 0..3 {
                     let rtr: f64 = (0..3).map(|k| r0[k][i] * r[k][j]).sum();

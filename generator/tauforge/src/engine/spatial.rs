@@ -448,28 +448,10 @@ impl<T: Scalar> ComInertia<T> {
     }
 }
 
-/// Rotation matrix of a unit quaternion (x, y, z, w), Eigen's formula.
-#[inline(always)]
-pub fn quat_to_rot<T: Scalar>(x: T, y: T, z: T, w: T) -> M3<T> {
-    let tx = x + x;
-    let ty = y + y;
-    let tz = z + z;
-    let twx = tx * w;
-    let twy = ty * w;
-    let twz = tz * w;
-    let txx = tx * x;
-    let txy = ty * x;
-    let txz = tz * x;
-    let tyy = ty * y;
-    let tyz = tz * y;
-    let tzz = tz * z;
-    let one = T::one();
-    [
-        [one - (tyy + tzz), txy - twz, txz + twy],
-        [txy + twz, one - (txx + tzz), tyz - twx],
-        [txz - twy, tyz + twx, one - (txx + tyy)],
-    ]
-}
+/// Rotation matrix of a unit quaternion (x, y, z, w), Eigen's formula: the
+/// runtime's, the one copy the engine, the tracer and the control chart of
+/// the emitted controllers share.
+pub use tauforge_runtime::rotation::quat_to_rot;
 
 #[cfg(test)]
 mod tests {
