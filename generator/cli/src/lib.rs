@@ -48,12 +48,7 @@ pub struct RobotArgs {
 impl RobotArgs {
     /// The loader options these flags select.
     pub fn load_options(&self) -> LoadOptions {
-        LoadOptions {
-            floating_base: !self.fixed_base,
-            couple_mimic: self.couple_mimic,
-            lenient: self.lenient,
-            ..LoadOptions::default()
-        }
+        LoadOptions::from_flags(self.fixed_base, self.couple_mimic, self.lenient)
     }
 }
 

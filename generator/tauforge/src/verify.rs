@@ -229,12 +229,7 @@ impl Spec {
 
     /// Loads the robot the crate was generated from.
     pub fn load_model(&self) -> Result<Model, String> {
-        let opts = LoadOptions {
-            floating_base: !self.fixed_base,
-            couple_mimic: self.couple_mimic,
-            lenient: self.lenient,
-            ..LoadOptions::default()
-        };
+        let opts = LoadOptions::from_flags(self.fixed_base, self.couple_mimic, self.lenient);
         load(&self.urdf, &opts).map_err(|e| e.to_string())
     }
 }

@@ -189,12 +189,7 @@ impl Config {
 
     /// Loader options.
     pub fn load_options(&self) -> LoadOptions {
-        LoadOptions {
-            floating_base: !self.fixed_base,
-            couple_mimic: self.couple_mimic,
-            lenient: self.lenient,
-            ..LoadOptions::default()
-        }
+        LoadOptions::from_flags(self.fixed_base, self.couple_mimic, self.lenient)
     }
 
     /// Loads the robot.

@@ -52,6 +52,22 @@ pub struct LoadOptions {
     pub lenient: bool,
 }
 
+impl LoadOptions {
+    /// The options of the three loader switches every front end has (the
+    /// CLI's `--fixed-base`, `--couple-mimic` and `--lenient`, the config
+    /// file's `fixed_base`, `couple_mimic` and `lenient`, an emitted crate's
+    /// `[package.metadata.tauforge]`), the rest (gravity) at its default:
+    /// the one place they become [`LoadOptions`].
+    pub fn from_flags(fixed_base: bool, couple_mimic: bool, lenient: bool) -> Self {
+        LoadOptions {
+            floating_base: !fixed_base,
+            couple_mimic,
+            lenient,
+            ..LoadOptions::default()
+        }
+    }
+}
+
 impl Default for LoadOptions {
     fn default() -> Self {
         LoadOptions {
@@ -1430,6 +1446,23 @@ mod tests {
             floating_base: false,
             ..LoadOptions::default()
         }
+    }
+
+    /// The front ends' three switches map one to one, the rest default.
+    #[test]
+    fn load_options_from_flags() {
+        assert_eq!(LoadOptions::from_flags(false, false, false), LoadOptions::default());
+        assert_eq!(LoadOptions::from_flags(true, false, false), fixed());
+        let all = LoadOptions::from_flags(true, true, true);
+        assert_eq!(
+            all,
+            LoadOptions {
+                floating_base: false,
+                couple_mimic: true,
+                lenient: true,
+                ..LoadOptions::default()
+            }
+        );
     }
 
     const UNIT: &str =
