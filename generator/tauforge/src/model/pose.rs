@@ -3,6 +3,26 @@
 //!
 //! The engine has its own generic (scalar-typed) spatial algebra; this module
 //! is the loader's: it runs once, in `f64`, on values straight from the URDF.
+//!
+//! Why two (the engine's cannot serve here, checked): (1) layering: the
+//! engine is built on the model (`engine::spatial` casts [`Pose`] and
+//! [`BodyInertia`], every algorithm takes a `Model`), so the model using it
+//! would be a module cycle (`tests/layering.rs`); (2) bits:
+//! [`Pose::transform_inertia`], whose results are model constants (the
+//! inertia of merged fixed links, hence emitted constants), forms `R I_o Rᵀ`
+//! as two full 3×3 products, subtracts `[Rh]×[p]× + [p]×[Rh]×` and
+//! `m[p]×[p]×` and symmetrizes, while `engine::spatial::Inertia::act` forms
+//! the six symmetric entries with `sym_mul`/`dot` and writes `−[p]×²` as
+//! `−(p aᵀ + a pᵀ) − m p pᵀ + (2a·p + m p·p)·1`: another rounding (988 of
+//! 1000 random placements differ in some bit), so switching would change
+//! emitted constants; (3) the mass-matrix check's 6×6 pass (`Mat6`)
+//! carries articulated inertias `I_a − u uᵀ/d`, which after the rank-one
+//! projection are general symmetric 6×6 matrices, not rigid-body inertias:
+//! the engine has no 6×6 type for them (it works on motion and force
+//! vectors and `(m, h, I_o)` inertias). The 3×3 helpers (`mat_mul`,
+//! `mat_vec`, `transpose`, `cross`, `dot`) do the engine's arithmetic in
+//! the engine's order, but nothing requires the two to agree: the loader's
+//! `f64` results are inputs of the engine, never compared with its output.
 //! Conventions are Pinocchio's: a [`Pose`] maps child coordinates to parent
 //! coordinates, `x_parent = rot · x_child + trans`, and URDF angles are
 //! roll-pitch-yaw about fixed axes, `R = Rz(yaw) · Ry(pitch) · Rx(roll)`.
@@ -387,7 +407,8 @@ impl InertiaDefects {
 }
 
 /// A 6×6 matrix, in `[angular; linear]` ordering (private to the loader's
-/// mass-matrix checks; the engine has its own spatial types).
+/// mass-matrix checks; the engine has no 6×6 type, see the module doc for
+/// why this pass cannot use `engine::spatial`).
 pub(crate) type Mat6 = [[f64; 6]; 6];
 
 /// Spatial inertia of `b` about its frame origin, `[ω; v]` ordering:
