@@ -179,6 +179,9 @@ enum Command {
         /// Squat amplitude (m).
         #[arg(long, default_value_t = tauforge_sim::squat::SQUAT_AMPLITUDE)]
         amplitude: f64,
+        /// contact-switch: print the CoM error and each foot's load, CoP and slide every 20th control tick to stderr.
+        #[arg(long)]
+        trace: bool,
     },
 }
 
@@ -214,6 +217,7 @@ where
             json,
             frequency,
             amplitude,
+            trace,
         } => simulate::run(
             &config,
             &simulate::SimulateArgs {
@@ -228,6 +232,7 @@ where
                 json,
                 frequency,
                 amplitude,
+                trace,
             },
         ),
         Command::Eval { robot, input, frames } => eval::run(&robot, &input, &frames),

@@ -6,7 +6,8 @@
 //! For a `NAME-qp` controller it also prints the QP's cost per tick.
 //! `squat` (`--frequency`, `--amplitude`; `--controller lqr`,
 //! `lqr-scheduled` or `lqr-id`), `pose-change` (`lqr`, `lqr-id`) and
-//! `contact-switch` run the tracking scenarios and print their reports.
+//! `contact-switch` run the tracking scenarios and print their reports;
+//! `--trace` prints the contact switch's per-tick loads to stderr.
 
 use serde_json::json;
 use std::path::Path;
@@ -40,6 +41,9 @@ pub struct SimulateArgs {
     pub frequency: f64,
     /// Squat amplitude (m).
     pub amplitude: f64,
+    /// Contact switch: print the CoM error and the feet's loads every 20th
+    /// control tick to stderr ([`tauforge_sim::contact_switch::ContactSwitch::trace`]).
+    pub trace: bool,
 }
 
 /// The tracking scenarios (not pushes): `squat`, `pose-change`,
@@ -86,7 +90,10 @@ fn run_tracking(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::erro
                 Some(cfg2) => cfg2.design_controller(&model)?.ok_or("no controller")?,
                 None => c,
             };
-            let cs = contact_switch::ContactSwitch::prepare(&model, &c2)?;
+            let cs = contact_switch::ContactSwitch {
+                trace: a.trace,
+                ..contact_switch::ContactSwitch::prepare(&model, &c2)?
+            };
             serde_json::to_value(contact_switch::run(&model, &c2, &cs, opts)?)?
         }
     };
@@ -134,6 +141,13 @@ pub fn design(
 
 /// Runs `simulate`.
 pub fn run(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Error>> {
+    if a.trace && a.scenario != "contact-switch" {
+        return Err(format!(
+            "--trace: only the contact-switch scenario has a trace, not {}",
+            a.scenario
+        )
+        .into());
+    }
     if TRACKING.contains(&a.scenario.as_str()) {
         return run_tracking(config, a);
     }
@@ -270,5 +284,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("k5") && e.contains("lqr-id"), "{e}");
+        let e = cli(&["--scenario", "squat", "--trace"]).unwrap_err().to_string();
+        assert!(e.contains("--trace") && e.contains("contact-switch"), "{e}");
     }
 }

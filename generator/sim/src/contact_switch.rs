@@ -85,9 +85,9 @@
 //! with the whole config's `q_slide` = 3e5, 1e6 (13.2, 12.8 cm), `q_vel`
 //! = 0.03, 0.1 (12.0 cm) and the swing hip/knee torque weights (every
 //! pose) ×0.1 (12.6 cm), all falling at 5.85 s; `q_slide` = 3e6 falls at
-//! 3.56 s, swing hip/knee ×10 at 5.20 s). `TAUFORGE_SWITCH_TRACE=1`
-//! (×30 config): the swing sole's horizontal offset from its start is
-//! 1.4 mm at the lift (3.8 s), 23 mm at 3.9 s, 119 mm at 4.2 s, back to
+//! 3.56 s, swing hip/knee ×10 at 5.20 s). The trace ([`ContactSwitch::trace`],
+//! `tauforge simulate --trace`; ×30 config): the swing sole's horizontal
+//! offset from its start is 1.4 mm at the lift (3.8 s), 23 mm at 3.9 s, 119 mm at 4.2 s, back to
 //! 10 mm at 4.6 s, 113 mm at 4.9 s, 9 mm at 5.4 s, 113 mm at the
 //! touch-down (5.8 s), with the CoM's x error swinging ±3.5 mm
 //! with it: the oscillation starts at the lift, before the hold.
@@ -252,6 +252,13 @@ pub struct ContactSwitch {
     /// Where the stance foot's load point sits on the segment from its
     /// origin to the swing origin ([`swing_share`]).
     pub inset: f64,
+    /// Print one line to stderr every 20th control tick: the time (s), the
+    /// CoM error from the reference (m) and per foot the normal force (N),
+    /// the CoP in the sole frame (m) and the sole's horizontal slide from
+    /// where it started (mm). For studying a fall (the module doc's
+    /// oscillation measurement); `false` from [`ContactSwitch::prepare`],
+    /// `tauforge simulate --scenario contact-switch --trace` sets it.
+    pub trace: bool,
 }
 
 impl ContactSwitch {
@@ -312,6 +319,7 @@ impl ContactSwitch {
             lift,
             swing: 1,
             inset,
+            trace: false,
         })
     }
 
@@ -496,7 +504,6 @@ pub fn run(
         let _ = tauforge::engine::com::center_of_mass(model, &mut d, &e.q0);
         d.mass * model.gravity[2].abs()
     };
-    let trace = std::env::var_os("TAUFORGE_SWITCH_TRACE").is_some();
     let mut tick = 0u64;
     let r = run_tracking(
         model,
@@ -526,7 +533,7 @@ pub fn run(
                 handover = loads[sw].0;
             }
             tick += 1;
-            if trace && tick.is_multiple_of(20) {
+            if cs.trace && tick.is_multiple_of(20) {
                 let mut line = format!(
                     "t {:.3} com_err {:+.4} {:+.4} {:+.4}",
                     sim.t,
