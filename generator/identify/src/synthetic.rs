@@ -1056,9 +1056,11 @@ mod tests {
     /// number (so at most 3 % of the prior's error there reaches it).
     const IDENT_TOL: f64 = 1e-3;
 
-    /// Compares an estimate with the truth (issue 7, item 6). `com_tol`:
-    /// the bound on the whole-body CoM error over held-out poses (`None`:
-    /// printed only).
+    /// Compares an estimate with the truth: total mass within 1 %, the
+    /// identifiable link masses within 5 % and their identifiable CoM
+    /// components within 5 mm, the kept directions' relative error, and the
+    /// held-out residuals within twice the noise. `com_tol`: the bound on
+    /// the whole-body CoM error over held-out poses (`None`: printed only).
     fn check_against_truth(
         s: &Setup,
         phi: &DVector<f64>,
@@ -1074,7 +1076,7 @@ mod tests {
         let phi_true = parameters(&s.truth.model, l);
         let name = |b: usize| s.cad.bodies[b].link_name.clone();
         // Link masses and CoM components whose own direction lies in the
-        // kept subspace (IDENT_TOL): the issue's "identifiable" ones.
+        // kept subspace (IDENT_TOL): the ones counted as identifiable.
         let (mut qualify, mut worst_m, mut nc, mut worst_c) = (Vec::new(), 0.0f64, 0, 0.0f64);
         for b in 0..l.nbodies {
             if score[l.mass(b)] >= 1.0 - IDENT_TOL {

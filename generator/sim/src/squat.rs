@@ -86,7 +86,8 @@ pub fn interpolate(pts: &[(f64, f64)], d: f64) -> f64 {
 
 impl Squat {
     /// Solves the reference family about table entry `entry` of `c`, for
-    /// a sinusoid of `amplitude` (m; [`SQUAT_AMPLITUDE`] is the issue's).
+    /// a sinusoid of `amplitude` (m; the scenario's default,
+    /// [`SQUAT_AMPLITUDE`], moves the base ±5 cm).
     pub fn prepare(model: &Model, c: &Controller, entry: usize, amplitude: f64) -> Result<Self, String> {
         let e = c
             .schedule
