@@ -50,12 +50,11 @@ pub struct SimulateArgs {
 /// `contact-switch`, each with the full LQR's gain table.
 pub const TRACKING: [&str; 3] = ["squat", "pose-change", "contact-switch"];
 
-fn run_tracking(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Error>> {
-    use tauforge_sim::{contact_switch, pose_change, squat};
-    let cfg = Config::from_toml_file(config)?;
-    let model = cfg.load_model()?;
-    let c = design(&cfg, &model, false, config)?;
-    let opts = SimOptions {
+/// The simulator options of `--dt`, `--delay` and `--noise` (seed 1;
+/// velocities get 10× the position noise), the rest default: the same for
+/// the push and the tracking scenarios.
+fn sim_options(a: &SimulateArgs) -> SimOptions {
+    SimOptions {
         dt: a.dt,
         delay: a.delay,
         noise: a.noise.map(|q| Noise {
@@ -64,7 +63,15 @@ fn run_tracking(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::erro
             seed: 1,
         }),
         ..SimOptions::default()
-    };
+    }
+}
+
+fn run_tracking(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Error>> {
+    use tauforge_sim::{contact_switch, pose_change, squat};
+    let cfg = Config::from_toml_file(config)?;
+    let model = cfg.load_model()?;
+    let c = design(&cfg, &model, false, config)?;
+    let opts = sim_options(a);
     let v = match a.scenario.as_str() {
         "squat" => {
             let g = match a.controller.as_str() {
@@ -175,16 +182,7 @@ pub fn run(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Er
     };
     let pol = policy(&model, &c, law, &entry.pose).map_err(|e| format!("--controller {}: {e}", a.controller))?;
     let feet = feet_of(&c, entry.set)?;
-    let opts = SimOptions {
-        dt: a.dt,
-        delay: a.delay,
-        noise: a.noise.map(|q| Noise {
-            q,
-            v: 10.0 * q,
-            seed: 1,
-        }),
-        ..SimOptions::default()
-    };
+    let opts = sim_options(a);
     let bench = Bench::new(&model, &entry.q0, feet.clone(), opts, pol)?;
     let force = a.force.unwrap_or(s.force);
     let r = bench.run(s, force)?;
