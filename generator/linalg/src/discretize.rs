@@ -10,7 +10,7 @@
 //!   `A_d = e^{A dt}` and `B_d = ∫₀^dt e^{As} ds · B` without inverting `A`.
 //! - [`eigenvalues`], [`spectral_radius`]: from nalgebra's real Schur form.
 
-use super::{check_finite, check_square, real_schur, LinalgError};
+use super::{check_finite, check_shape, check_square, real_schur, LinalgError};
 use nalgebra::{Complex, DMatrix};
 
 /// Padé coefficients `b_k` (Higham 2005, Table 10.4 / eq. (2.2)).
@@ -140,13 +140,7 @@ pub fn zoh(a: &DMatrix<f64>, b: &DMatrix<f64>, dt: f64) -> Result<(DMatrix<f64>,
     check_finite("A", a)?;
     check_finite("B", b)?;
     let n = check_square("A", a)?;
-    if b.nrows() != n {
-        return Err(LinalgError::DimensionMismatch {
-            what: "B",
-            expected: (n, b.ncols()),
-            got: b.shape(),
-        });
-    }
+    check_shape("B", b, (n, b.ncols()))?;
     if !(dt > 0.0 && dt.is_finite()) {
         return Err(LinalgError::InvalidArgument(format!(
             "sampling period dt = {dt} must be positive and finite"

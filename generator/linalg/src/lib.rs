@@ -129,13 +129,7 @@ pub fn check_riccati_inputs(
         check_finite(what, m)?;
     }
     let n = check_square("A", a)?;
-    if b.nrows() != n {
-        return Err(LinalgError::DimensionMismatch {
-            what: "B",
-            expected: (n, b.ncols()),
-            got: b.shape(),
-        });
-    }
+    check_shape("B", b, (n, b.ncols()))?;
     let m = b.ncols();
     if m == 0 {
         return Err(LinalgError::Empty { what: "B" });

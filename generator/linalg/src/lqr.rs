@@ -21,7 +21,7 @@ use super::dare::solve_dare;
 use super::discretize::{eigenvalues, spectral_radius, zoh};
 use super::realization::{controllable_subspace, RankTolerance, Realization};
 use super::svd::singular_values;
-use super::{check_square, LinalgError};
+use super::{check_shape, check_square, LinalgError};
 use nalgebra::{Complex, DMatrix};
 
 /// A continuous-time LQR design and its diagnostics.
@@ -138,13 +138,7 @@ pub fn lqr_continuous_reduced(
 ) -> Result<ReducedLqrDesign, LinalgError> {
     let realization = controllable_subspace(a, b, tol)?;
     let n = a.nrows();
-    if q.shape() != (n, n) {
-        return Err(LinalgError::DimensionMismatch {
-            what: "Q",
-            expected: (n, n),
-            got: q.shape(),
-        });
-    }
+    check_shape("Q", q, (n, n))?;
     if realization.rank == 0 {
         return Err(LinalgError::NoStabilizingSolution(
             "(A, B) has no controllable part".into(),
@@ -222,13 +216,7 @@ pub fn lqr_sampled_cross(
     dt: f64,
     method: SampledDesign,
 ) -> Result<SampledLqr, LinalgError> {
-    if n.shape() != (a.nrows(), b.ncols()) {
-        return Err(LinalgError::DimensionMismatch {
-            what: "N",
-            expected: (a.nrows(), b.ncols()),
-            got: n.shape(),
-        });
-    }
+    check_shape("N", n, (a.nrows(), b.ncols()))?;
     if n.iter().all(|&x| x == 0.0) {
         return lqr_sampled(a, b, q, r, dt, method);
     }

@@ -30,7 +30,7 @@
 //! orthogonal complement of the unobservable subspace of `(A, C)`.
 
 use super::svd::left_singular;
-use super::{check_finite, check_square, LinalgError};
+use super::{check_finite, check_shape, check_square, LinalgError};
 use nalgebra::DMatrix;
 
 /// How the staircase decides the numerical rank of each block.
@@ -120,13 +120,7 @@ pub fn controllable_subspace(
     check_finite("A", a)?;
     check_finite("B", b)?;
     let n = check_square("A", a)?;
-    if b.nrows() != n {
-        return Err(LinalgError::DimensionMismatch {
-            what: "B",
-            expected: (n, b.ncols()),
-            got: b.shape(),
-        });
-    }
+    check_shape("B", b, (n, b.ncols()))?;
     let m = b.ncols();
     let scale = a.norm().max(b.norm());
     let tolerance = match tol {
@@ -211,13 +205,7 @@ pub fn observable_subspace(
 ) -> Result<ObservableRealization, LinalgError> {
     check_finite("C", c)?;
     let n = check_square("A", a)?;
-    if c.ncols() != n {
-        return Err(LinalgError::DimensionMismatch {
-            what: "C",
-            expected: (c.nrows(), n),
-            got: c.shape(),
-        });
-    }
+    check_shape("C", c, (c.nrows(), n))?;
     let dual = controllable_subspace(&a.transpose(), &c.transpose(), tol)?;
     let a_o = dual.basis.transpose() * a * &dual.basis;
     let c_o = c * &dual.basis;
