@@ -81,16 +81,7 @@ pub fn run(input: &Path, out: &Path, over: &Overrides) -> Result<(), Box<dyn std
         elapsed.as_secs_f64()
     );
     for (f, c) in &g.op_counts {
-        eprintln!(
-            "  {f:<34} {:>7} ops (add {}, mul {}, div {}, neg {}, sqrt {}, trig {})",
-            c.flops() + c.neg,
-            c.add,
-            c.mul,
-            c.div,
-            c.neg,
-            c.sqrt,
-            c.trig
-        );
+        eprintln!("  {f:<34} {:>7} ops ({c})", c.total());
     }
     if let Some(c) = &g.controller {
         let s = &c.schedule;

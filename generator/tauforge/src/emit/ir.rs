@@ -132,6 +132,23 @@ impl OpCounts {
     pub fn flops(&self) -> usize {
         self.add + self.mul + self.div + self.sqrt + self.trig
     }
+    /// Every operation, negations included: the total the emitted docs
+    /// and `tauforge generate` print.
+    pub fn total(&self) -> usize {
+        self.flops() + self.neg
+    }
+}
+
+/// `add A, mul M, div D, neg N, sqrt S, trig T`: the breakdown the emitted
+/// docs and `tauforge generate` print after [`OpCounts::total`].
+impl core::fmt::Display for OpCounts {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "add {}, mul {}, div {}, neg {}, sqrt {}, trig {}",
+            self.add, self.mul, self.div, self.neg, self.sqrt, self.trig
+        )
+    }
 }
 
 impl Program {

@@ -242,15 +242,6 @@ fn function_doc(s: &Spec, p: &Program) -> String {
     for a in &s.outputs {
         d += &format!("- `{}`: {}\n", a.name, a.doc);
     }
-    d += &format!(
-        "\nTotal ops: {} (add {}, mul {}, div {}, neg {}, sqrt {}, trig {}).",
-        c.flops() + c.neg,
-        c.add,
-        c.mul,
-        c.div,
-        c.neg,
-        c.sqrt,
-        c.trig
-    );
+    d += &format!("\nTotal ops: {} ({c}).", c.total());
     d
 }
