@@ -198,35 +198,11 @@ fn controller_json_base(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::tables::{resolve, ContactKind, ContactSetSpec, ContactSpec, ControllerSpec, PoseSpec};
-    use crate::control::schedule::design_schedule;
-    use crate::model::urdf::{load, LoadOptions};
+    use crate::control::schedule::tests::humanoid38_standing;
 
     #[test]
     fn report_round_trips_the_gains() {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/robots/humanoid38.urdf");
-        let m = load(path, &LoadOptions::default()).unwrap();
-        let contacts: Vec<ContactSpec> = ["l_sole", "r_sole"]
-            .iter()
-            .map(|n| ContactSpec {
-                name: n.to_string(),
-                frame: None,
-                kind: ContactKind::Flat,
-                corners: vec![],
-            })
-            .collect();
-        let sets = vec![ContactSetSpec {
-            name: "double".into(),
-            contacts: vec!["l_sole".into(), "r_sole".into()],
-        }];
-        let poses = vec![PoseSpec {
-            name: "stand".into(),
-            set: "double".into(),
-            schedule: 0.0,
-            joints: Default::default(),
-        }];
-        let rc = resolve(&m, &ControllerSpec::default(), &contacts, &sets, &poses).unwrap();
-        let s = design_schedule(&m, &rc).unwrap();
+        let (m, rc, s) = humanoid38_standing();
         let text = serde_json::to_string(&controller_json(&m, &rc, None, &s, "humanoid38.urdf")).unwrap();
         let back: Value = serde_json::from_str(&text).unwrap();
         let e = &back["entries"][0];

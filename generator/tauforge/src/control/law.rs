@@ -91,36 +91,12 @@ impl<T: Real> EngineController<T> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::tables::{resolve, ContactKind, ContactSetSpec, ContactSpec, ControllerSpec, PoseSpec};
-    use crate::control::schedule::design_schedule;
-    use crate::model::urdf::{load, LoadOptions};
+    use crate::control::schedule::tests::humanoid38_standing;
     use nalgebra::DVector;
 
     #[test]
     fn law_matches_the_design_near_the_nominal_pose() {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/robots/humanoid38.urdf");
-        let m = load(path, &LoadOptions::default()).unwrap();
-        let contacts: Vec<ContactSpec> = ["l_sole", "r_sole"]
-            .iter()
-            .map(|n| ContactSpec {
-                name: n.to_string(),
-                frame: None,
-                kind: ContactKind::Flat,
-                corners: vec![],
-            })
-            .collect();
-        let sets = vec![ContactSetSpec {
-            name: "double".into(),
-            contacts: vec!["l_sole".into(), "r_sole".into()],
-        }];
-        let poses = vec![PoseSpec {
-            name: "stand".into(),
-            set: "double".into(),
-            schedule: 0.0,
-            joints: Default::default(),
-        }];
-        let rc = resolve(&m, &ControllerSpec::default(), &contacts, &sets, &poses).unwrap();
-        let s = design_schedule(&m, &rc).unwrap();
+        let (m, _, s) = humanoid38_standing();
         let ctrl = EngineController::<f64>::new(&m, &s);
         let e = &s.entries[0];
         let nu = m.nv - 6;

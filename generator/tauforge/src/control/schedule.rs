@@ -184,10 +184,43 @@ pub fn design_schedule(model: &Model, rc: &ResolvedController) -> Result<GainSch
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::config::tables::{resolve, ContactKind, ContactSetSpec, ContactSpec, ControllerSpec, PoseSpec};
     use crate::model::urdf::{load, LoadOptions};
+
+    /// humanoid38's two soles as flat contacts without corners.
+    pub(crate) fn flat_soles() -> Vec<ContactSpec> {
+        ["l_sole", "r_sole"]
+            .iter()
+            .map(|n| ContactSpec {
+                name: n.to_string(),
+                frame: None,
+                kind: ContactKind::Flat,
+                corners: vec![],
+            })
+            .collect()
+    }
+
+    /// humanoid38 standing on both soles: the model, the one-pose
+    /// controller (pose `stand`, set `double`, default weights) and its
+    /// designed schedule, the fixture of the law and report tests.
+    pub(crate) fn humanoid38_standing() -> (Model, ResolvedController, GainSchedule) {
+        let (m, _, _) = crate::control::linearize::tests::humanoid();
+        let sets = vec![ContactSetSpec {
+            name: "double".into(),
+            contacts: vec!["l_sole".into(), "r_sole".into()],
+        }];
+        let poses = vec![PoseSpec {
+            name: "stand".into(),
+            set: "double".into(),
+            schedule: 0.0,
+            joints: Default::default(),
+        }];
+        let rc = resolve(&m, &ControllerSpec::default(), &flat_soles(), &sets, &poses).unwrap();
+        let s = design_schedule(&m, &rc).unwrap();
+        (m, rc, s)
+    }
 
     #[test]
     fn schedule_effort_limit_zero_or_missing_is_unlimited_with_a_warning() {
@@ -217,17 +250,8 @@ mod tests {
 
     #[test]
     fn schedule_humanoid38_two_sets_sorted() {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/robots/humanoid38.urdf");
-        let m = load(path, &LoadOptions::default()).unwrap();
-        let contacts: Vec<ContactSpec> = ["l_sole", "r_sole"]
-            .iter()
-            .map(|n| ContactSpec {
-                name: n.to_string(),
-                frame: None,
-                kind: ContactKind::Flat,
-                corners: vec![],
-            })
-            .collect();
+        let (m, _, _) = crate::control::linearize::tests::humanoid();
+        let contacts = flat_soles();
         let sets = vec![
             ContactSetSpec {
                 name: "double".into(),
