@@ -249,3 +249,59 @@ macro_rules! controller_inputs {
 
 controller_inputs!(controller_state_f64, controller_fault_f64, f64, unit_f64, libm::sqrt);
 controller_inputs!(controller_state_f32, controller_fault_f32, f32, unit_f32, libm::sqrtf);
+
+/// The draws above under one name per scalar, for code generic over the
+/// board's `f32`/`f64` (the firmware's run and the host's board
+/// comparison): each method is the matching `_f32`/`_f64` function.
+pub trait Draw: Copy {
+    /// One sample (q, v, a): [`fill_f64`] / [`fill_f32`].
+    fn fill(rng: &mut XorShift64, floating_base: bool, q: &mut [Self], v: &mut [Self], a: &mut [Self]);
+    /// One controller call's state and schedule value:
+    /// [`controller_state_f64`] / [`controller_state_f32`].
+    #[allow(clippy::too_many_arguments)]
+    fn controller_state(
+        rng: &mut XorShift64,
+        floating_base: bool,
+        kind: usize,
+        q0: &[Self],
+        own: Self,
+        lo: Self,
+        hi: Self,
+        q: &mut [Self],
+        v: &mut [Self],
+    ) -> Self;
+    /// An injected fault: [`controller_fault_f64`] / [`controller_fault_f32`].
+    fn controller_fault(fault: usize, q: &mut [Self], v: &mut [Self], schedule: &mut Self, set: &mut u16);
+}
+
+macro_rules! draw_impl {
+    ($t:ty, $fill:ident, $state:ident, $fault:ident) => {
+        impl Draw for $t {
+            #[inline]
+            fn fill(rng: &mut XorShift64, floating_base: bool, q: &mut [$t], v: &mut [$t], a: &mut [$t]) {
+                $fill(rng, floating_base, q, v, a)
+            }
+            #[inline]
+            fn controller_state(
+                rng: &mut XorShift64,
+                floating_base: bool,
+                kind: usize,
+                q0: &[$t],
+                own: $t,
+                lo: $t,
+                hi: $t,
+                q: &mut [$t],
+                v: &mut [$t],
+            ) -> $t {
+                $state(rng, floating_base, kind, q0, own, lo, hi, q, v)
+            }
+            #[inline]
+            fn controller_fault(fault: usize, q: &mut [$t], v: &mut [$t], schedule: &mut $t, set: &mut u16) {
+                $fault(fault, q, v, schedule, set)
+            }
+        }
+    };
+}
+
+draw_impl!(f64, fill_f64, controller_state_f64, controller_fault_f64);
+draw_impl!(f32, fill_f32, controller_state_f32, controller_fault_f32);

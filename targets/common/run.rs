@@ -18,6 +18,7 @@ pub mod inputs {
 
 use crate::dynamics::controller::{self, Status};
 use crate::dynamics::{Real, NQ, NV};
+use inputs::Draw as _;
 
 /// A floating base has a quaternion (4 coordinates) for its 3 rotational
 /// DoF; every other joint of a tauforge model has nq == nv.
@@ -34,8 +35,9 @@ pub trait Sink {
     fn write(&mut self, bytes: &[u8]);
 }
 
-/// A scalar the board can run: bits for printing, inputs, sentinel.
-pub trait BoardScalar: Copy {
+/// A scalar the board can run: bits for printing, sentinel; its inputs
+/// come from [`inputs::Draw`].
+pub trait BoardScalar: inputs::Draw {
     const NAME: &'static str;
     /// Hex digits printed per value (8 for f32, 16 for f64).
     const HEX_DIGITS: u32;
@@ -43,20 +45,6 @@ pub trait BoardScalar: Copy {
     /// output the function did not write shows up in the comparison.
     const SENTINEL: Self;
     fn bits(self) -> u64;
-    fn fill(rng: &mut inputs::XorShift64, floating_base: bool, q: &mut [Self], v: &mut [Self], a: &mut [Self]);
-    #[allow(clippy::too_many_arguments)]
-    fn controller_state(
-        rng: &mut inputs::XorShift64,
-        floating_base: bool,
-        kind: usize,
-        q0: &[Self],
-        own: Self,
-        lo: Self,
-        hi: Self,
-        q: &mut [Self],
-        v: &mut [Self],
-    ) -> Self;
-    fn controller_fault(fault: usize, q: &mut [Self], v: &mut [Self], schedule: &mut Self, set: &mut u16);
 }
 
 impl BoardScalar for f32 {
@@ -67,28 +55,6 @@ impl BoardScalar for f32 {
     fn bits(self) -> u64 {
         self.to_bits() as u64
     }
-    #[inline]
-    fn fill(rng: &mut inputs::XorShift64, fb: bool, q: &mut [f32], v: &mut [f32], a: &mut [f32]) {
-        inputs::fill_f32(rng, fb, q, v, a)
-    }
-    #[inline]
-    fn controller_state(
-        rng: &mut inputs::XorShift64,
-        fb: bool,
-        kind: usize,
-        q0: &[f32],
-        own: f32,
-        lo: f32,
-        hi: f32,
-        q: &mut [f32],
-        v: &mut [f32],
-    ) -> f32 {
-        inputs::controller_state_f32(rng, fb, kind, q0, own, lo, hi, q, v)
-    }
-    #[inline]
-    fn controller_fault(fault: usize, q: &mut [f32], v: &mut [f32], schedule: &mut f32, set: &mut u16) {
-        inputs::controller_fault_f32(fault, q, v, schedule, set)
-    }
 }
 
 impl BoardScalar for f64 {
@@ -98,28 +64,6 @@ impl BoardScalar for f64 {
     #[inline]
     fn bits(self) -> u64 {
         self.to_bits()
-    }
-    #[inline]
-    fn fill(rng: &mut inputs::XorShift64, fb: bool, q: &mut [f64], v: &mut [f64], a: &mut [f64]) {
-        inputs::fill_f64(rng, fb, q, v, a)
-    }
-    #[inline]
-    fn controller_state(
-        rng: &mut inputs::XorShift64,
-        fb: bool,
-        kind: usize,
-        q0: &[f64],
-        own: f64,
-        lo: f64,
-        hi: f64,
-        q: &mut [f64],
-        v: &mut [f64],
-    ) -> f64 {
-        inputs::controller_state_f64(rng, fb, kind, q0, own, lo, hi, q, v)
-    }
-    #[inline]
-    fn controller_fault(fault: usize, q: &mut [f64], v: &mut [f64], schedule: &mut f64, set: &mut u16) {
-        inputs::controller_fault_f64(fault, q, v, schedule, set)
     }
 }
 

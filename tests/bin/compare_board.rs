@@ -92,69 +92,17 @@ fn parse(text: &str) -> Result<Board, String> {
     Ok(board)
 }
 
-trait FromBits: Scalar + Bits + tauforge_runtime::control::Real {
+trait FromBits: Scalar + Bits + tauforge_runtime::control::Real + inputs::Draw {
     fn from_bits64(b: u64) -> Self;
-    fn fill(rng: &mut inputs::XorShift64, floating: bool, q: &mut [Self], v: &mut [Self], a: &mut [Self]);
-    #[allow(clippy::too_many_arguments)]
-    fn controller_state(
-        rng: &mut inputs::XorShift64,
-        floating: bool,
-        kind: usize,
-        q0: &[Self],
-        own: Self,
-        lo: Self,
-        hi: Self,
-        q: &mut [Self],
-        v: &mut [Self],
-    ) -> Self;
-    fn controller_fault(fault: usize, q: &mut [Self], v: &mut [Self], schedule: &mut Self, set: &mut u16);
 }
 impl FromBits for f32 {
     fn from_bits64(b: u64) -> Self {
         f32::from_bits(b as u32)
     }
-    fn fill(rng: &mut inputs::XorShift64, floating: bool, q: &mut [f32], v: &mut [f32], a: &mut [f32]) {
-        inputs::fill_f32(rng, floating, q, v, a)
-    }
-    fn controller_state(
-        rng: &mut inputs::XorShift64,
-        floating: bool,
-        kind: usize,
-        q0: &[f32],
-        own: f32,
-        lo: f32,
-        hi: f32,
-        q: &mut [f32],
-        v: &mut [f32],
-    ) -> f32 {
-        inputs::controller_state_f32(rng, floating, kind, q0, own, lo, hi, q, v)
-    }
-    fn controller_fault(fault: usize, q: &mut [f32], v: &mut [f32], schedule: &mut f32, set: &mut u16) {
-        inputs::controller_fault_f32(fault, q, v, schedule, set)
-    }
 }
 impl FromBits for f64 {
     fn from_bits64(b: u64) -> Self {
         f64::from_bits(b)
-    }
-    fn fill(rng: &mut inputs::XorShift64, floating: bool, q: &mut [f64], v: &mut [f64], a: &mut [f64]) {
-        inputs::fill_f64(rng, floating, q, v, a)
-    }
-    fn controller_state(
-        rng: &mut inputs::XorShift64,
-        floating: bool,
-        kind: usize,
-        q0: &[f64],
-        own: f64,
-        lo: f64,
-        hi: f64,
-        q: &mut [f64],
-        v: &mut [f64],
-    ) -> f64 {
-        inputs::controller_state_f64(rng, floating, kind, q0, own, lo, hi, q, v)
-    }
-    fn controller_fault(fault: usize, q: &mut [f64], v: &mut [f64], schedule: &mut f64, set: &mut u16) {
-        inputs::controller_fault_f64(fault, q, v, schedule, set)
     }
 }
 
