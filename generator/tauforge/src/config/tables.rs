@@ -511,23 +511,10 @@ pub fn resolve_with_reduced(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::urdf::{load, LoadOptions};
+    use crate::control::schedule::tests::flat_soles as soles;
 
     fn humanoid() -> Model {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/robots/humanoid38.urdf");
-        load(path, &LoadOptions::default()).expect("humanoid38 loads")
-    }
-
-    fn soles() -> Vec<ContactSpec> {
-        ["l_sole", "r_sole"]
-            .iter()
-            .map(|n| ContactSpec {
-                name: n.to_string(),
-                frame: None,
-                kind: ContactKind::Flat,
-                corners: vec![],
-            })
-            .collect()
+        crate::control::linearize::tests::humanoid().0
     }
 
     fn double() -> Vec<ContactSetSpec> {
