@@ -196,23 +196,6 @@ fn trace_equals_engine_bit_for_bit_humanoid38_fixed_base() {
     check_robot("humanoid38-fixed", &model, 103, SAMPLES);
 }
 
-/// Mimic coupling (multiplier −1 with offset, 0.5 on an oblique axis),
-/// prismatic joints, a non-axis-aligned revolute axis and an rpy placement:
-/// the engine paths the reference robots do not take.
-const GRIPPER: &str = r#"<robot name="gripper">
-  <link name="base"><inertial><mass value="2"/><inertia ixx="0.02" ixy="0" ixz="0" iyy="0.03" iyz="0" izz="0.04"/></inertial></link>
-  <link name="palm"><inertial><origin xyz="0 0 0.05"/><mass value="0.5"/><inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial></link>
-  <link name="finger_a"><inertial><origin xyz="0.02 0 0.03"/><mass value="0.1"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="5e-5"/></inertial></link>
-  <link name="finger_b"><inertial><origin xyz="-0.02 0 0.03"/><mass value="0.1"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="5e-5"/></inertial></link>
-  <link name="tip_b"><inertial><origin xyz="0 0 0.02"/><mass value="0.05"/><inertia ixx="2e-5" ixy="0" ixz="0" iyy="2e-5" iyz="0" izz="1e-5"/></inertial></link>
-  <joint name="wrist" type="revolute"><parent link="base"/><child link="palm"/><origin xyz="0 0 0.1" rpy="0.1 0 0"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="10" velocity="5"/></joint>
-  <joint name="a_finger" type="prismatic"><parent link="palm"/><child link="finger_a"/><origin xyz="0.03 0 0.1"/><axis xyz="1 0 0"/><limit lower="0" upper="0.04" effort="10" velocity="1"/></joint>
-  <joint name="b_finger" type="prismatic"><parent link="palm"/><child link="finger_b"/><origin xyz="-0.03 0 0.1"/><axis xyz="1 0 0"/><limit lower="-0.04" upper="0" effort="10" velocity="1"/>
-    <mimic joint="a_finger" multiplier="-1" offset="0.001"/></joint>
-  <joint name="b_tip" type="revolute"><parent link="finger_b"/><child link="tip_b"/><origin xyz="0 0 0.05"/><axis xyz="0 1 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/>
-    <mimic joint="wrist" multiplier="0.5"/></joint>
-</robot>"#;
-
 #[test]
 fn trace_equals_engine_bit_for_bit_gripper_mimic_prismatic_oblique() {
     for floating in [false, true] {
