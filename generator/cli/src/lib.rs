@@ -48,12 +48,7 @@ pub struct RobotArgs {
 impl RobotArgs {
     /// The loader options these flags select.
     pub fn load_options(&self) -> LoadOptions {
-        LoadOptions {
-            floating_base: !self.fixed_base,
-            couple_mimic: self.couple_mimic,
-            lenient: self.lenient,
-            ..LoadOptions::default()
-        }
+        LoadOptions::from_flags(self.fixed_base, self.couple_mimic, self.lenient)
     }
 }
 
@@ -184,6 +179,9 @@ enum Command {
         /// Squat amplitude (m).
         #[arg(long, default_value_t = tauforge_sim::squat::SQUAT_AMPLITUDE)]
         amplitude: f64,
+        /// contact-switch: print the CoM error and each foot's load, CoP and slide every 20th control tick to stderr.
+        #[arg(long)]
+        trace: bool,
     },
 }
 
@@ -219,6 +217,7 @@ where
             json,
             frequency,
             amplitude,
+            trace,
         } => simulate::run(
             &config,
             &simulate::SimulateArgs {
@@ -233,6 +232,7 @@ where
                 json,
                 frequency,
                 amplitude,
+                trace,
             },
         ),
         Command::Eval { robot, input, frames } => eval::run(&robot, &input, &frames),

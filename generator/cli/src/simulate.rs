@@ -6,7 +6,8 @@
 //! For a `NAME-qp` controller it also prints the QP's cost per tick.
 //! `squat` (`--frequency`, `--amplitude`; `--controller lqr`,
 //! `lqr-scheduled` or `lqr-id`), `pose-change` (`lqr`, `lqr-id`) and
-//! `contact-switch` run the tracking scenarios and print their reports.
+//! `contact-switch` run the tracking scenarios and print their reports;
+//! `--trace` prints the contact switch's per-tick loads to stderr.
 
 use serde_json::json;
 use std::path::Path;
@@ -40,18 +41,20 @@ pub struct SimulateArgs {
     pub frequency: f64,
     /// Squat amplitude (m).
     pub amplitude: f64,
+    /// Contact switch: print the CoM error and the feet's loads every 20th
+    /// control tick to stderr ([`tauforge_sim::contact_switch::ContactSwitch::trace`]).
+    pub trace: bool,
 }
 
 /// The tracking scenarios (not pushes): `squat`, `pose-change`,
 /// `contact-switch`, each with the full LQR's gain table.
 pub const TRACKING: [&str; 3] = ["squat", "pose-change", "contact-switch"];
 
-fn run_tracking(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Error>> {
-    use tauforge_sim::{contact_switch, pose_change, squat};
-    let cfg = Config::from_toml_file(config)?;
-    let model = cfg.load_model()?;
-    let c = design(&cfg, &model, false, config)?;
-    let opts = SimOptions {
+/// The simulator options of `--dt`, `--delay` and `--noise` (seed 1;
+/// velocities get 10× the position noise), the rest default: the same for
+/// the push and the tracking scenarios.
+fn sim_options(a: &SimulateArgs) -> SimOptions {
+    SimOptions {
         dt: a.dt,
         delay: a.delay,
         noise: a.noise.map(|q| Noise {
@@ -60,7 +63,15 @@ fn run_tracking(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::erro
             seed: 1,
         }),
         ..SimOptions::default()
-    };
+    }
+}
+
+fn run_tracking(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Error>> {
+    use tauforge_sim::{contact_switch, pose_change, squat};
+    let cfg = Config::from_toml_file(config)?;
+    let model = cfg.load_model()?;
+    let c = design(&cfg, &model, false, config)?;
+    let opts = sim_options(a);
     let v = match a.scenario.as_str() {
         "squat" => {
             let g = match a.controller.as_str() {
@@ -86,7 +97,10 @@ fn run_tracking(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::erro
                 Some(cfg2) => cfg2.design_controller(&model)?.ok_or("no controller")?,
                 None => c,
             };
-            let cs = contact_switch::ContactSwitch::prepare(&model, &c2)?;
+            let cs = contact_switch::ContactSwitch {
+                trace: a.trace,
+                ..contact_switch::ContactSwitch::prepare(&model, &c2)?
+            };
             serde_json::to_value(contact_switch::run(&model, &c2, &cs, opts)?)?
         }
     };
@@ -134,6 +148,13 @@ pub fn design(
 
 /// Runs `simulate`.
 pub fn run(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Error>> {
+    if a.trace && a.scenario != "contact-switch" {
+        return Err(format!(
+            "--trace: only the contact-switch scenario has a trace, not {}",
+            a.scenario
+        )
+        .into());
+    }
     if TRACKING.contains(&a.scenario.as_str()) {
         return run_tracking(config, a);
     }
@@ -161,16 +182,7 @@ pub fn run(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Er
     };
     let pol = policy(&model, &c, law, &entry.pose).map_err(|e| format!("--controller {}: {e}", a.controller))?;
     let feet = feet_of(&c, entry.set)?;
-    let opts = SimOptions {
-        dt: a.dt,
-        delay: a.delay,
-        noise: a.noise.map(|q| Noise {
-            q,
-            v: 10.0 * q,
-            seed: 1,
-        }),
-        ..SimOptions::default()
-    };
+    let opts = sim_options(a);
     let bench = Bench::new(&model, &entry.q0, feet.clone(), opts, pol)?;
     let force = a.force.unwrap_or(s.force);
     let r = bench.run(s, force)?;
@@ -270,5 +282,7 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("k5") && e.contains("lqr-id"), "{e}");
+        let e = cli(&["--scenario", "squat", "--trace"]).unwrap_err().to_string();
+        assert!(e.contains("--trace") && e.contains("contact-switch"), "{e}");
     }
 }
