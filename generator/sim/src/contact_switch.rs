@@ -103,7 +103,7 @@ use super::reference::{com_of, min_jerk, path, placements, solve_pose, PoseFamil
 use super::scenario::{feet_of, COM_TOL, JOINT_RATE_TOL, SETTLE};
 use super::tracking::{run_tracking, Gains, RefState, Tracking};
 use serde::Serialize;
-use tauforge::config::tables::{ContactSetSpec, PoseSpec};
+use tauforge::config::tables::PoseSpec;
 use tauforge::config::{Config, Controller};
 use tauforge::engine::Data;
 use tauforge::model::{JointKind, Model};
@@ -222,16 +222,8 @@ pub fn single_support_config(cfg: &Config, model: &Model, c: &Controller) -> Res
     if single_entry(c).is_none() {
         let anchor = c.resolved.contacts[anchor_idx].name.clone();
         let q = single_support_pose(model, c)?;
-        out.contact_sets.push(ContactSetSpec {
-            name: "single".into(),
-            contacts: vec![anchor],
-        });
-        out.poses.push(PoseSpec {
-            name: "single_stand".into(),
-            set: "single".into(),
-            schedule: 0.0,
-            joints: joint_map(model, &q)?,
-        });
+        out.contact_set("single", [anchor])
+            .pose(PoseSpec::new("single_stand", "single").joints(joint_map(model, &q)?));
     }
     Ok(Some(out))
 }

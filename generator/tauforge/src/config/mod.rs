@@ -14,7 +14,11 @@
 //! ```
 //!
 //! and in the crate: `mod robot { include!(concat!(env!("OUT_DIR"), "/humanoid38.rs")); }`
-//! (the crate needs `libm = "0.2"`).
+//! (the crate needs `libm = "0.2"`). Every key of a TOML config has a
+//! setter of its name, the controller tables included ([`Config::contact`],
+//! [`Config::contact_set`], [`Config::pose`], [`Config::controller`],
+//! [`Config::reduced`]; their entries are built by [`tables::ContactSpec::flat`],
+//! [`tables::PoseSpec::new`], …).
 
 pub mod error;
 pub mod pipeline;

@@ -27,8 +27,12 @@ pub enum ContactKind {
 }
 
 /// `[[contacts]]`: one contact the robot can make.
+///
+/// Built with [`ContactSpec::flat`] or [`ContactSpec::point`] outside this
+/// crate (it is `#[non_exhaustive]`, so a new key is not a breaking change).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[non_exhaustive]
 pub struct ContactSpec {
     /// Name used by `[[contact_sets]]`.
     pub name: String,
@@ -44,9 +48,79 @@ pub struct ContactSpec {
     pub corners: Vec<[f64; 3]>,
 }
 
-/// `[[contact_sets]]`: contacts held together (double support, …).
+impl ContactSpec {
+    fn new(name: impl Into<String>, kind: ContactKind) -> Self {
+        ContactSpec {
+            name: name.into(),
+            frame: None,
+            kind,
+            corners: Vec::new(),
+        }
+    }
+
+    /// A flat 6-D contact named `name`, on the frame of that name, without
+    /// corners (`kind = "flat"`).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::{ContactKind, ContactSpec};
+    /// let sole = ContactSpec::flat("l_sole");
+    /// assert_eq!((sole.name.as_str(), sole.kind, sole.frame), ("l_sole", ContactKind::Flat, None));
+    /// ```
+    pub fn flat(name: impl Into<String>) -> Self {
+        Self::new(name, ContactKind::Flat)
+    }
+
+    /// A 3-D point contact named `name`, on the frame of that name
+    /// (`kind = "point"`).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::{ContactKind, ContactSpec};
+    /// assert_eq!(ContactSpec::point("l_sole_fl").kind, ContactKind::Point);
+    /// ```
+    pub fn point(name: impl Into<String>) -> Self {
+        Self::new(name, ContactKind::Point)
+    }
+
+    /// The frame of the contact when it differs from its name (`frame`).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::ContactSpec;
+    /// let left = ContactSpec::flat("left").frame("l_sole");
+    /// assert_eq!(left.frame.as_deref(), Some("l_sole"));
+    /// ```
+    pub fn frame(mut self, frame: impl Into<String>) -> Self {
+        self.frame = Some(frame.into());
+        self
+    }
+
+    /// The sole's corners in the contact frame (m), in order around the
+    /// sole (`corners`; flat contacts only, at least three).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::ContactSpec;
+    /// let (x, y) = (0.123485941, 0.04675);
+    /// let sole = ContactSpec::flat("l_sole").corners([[x, y, 0.0], [-x, y, 0.0], [-x, -y, 0.0], [x, -y, 0.0]]);
+    /// assert_eq!(sole.corners.len(), 4);
+    /// ```
+    pub fn corners(mut self, corners: impl IntoIterator<Item = [f64; 3]>) -> Self {
+        self.corners = corners.into_iter().collect();
+        self
+    }
+}
+
+/// `[[contact_sets]]`: contacts held together (double support, …). Built
+/// with [`ContactSetSpec::new`] outside this crate.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[non_exhaustive]
 pub struct ContactSetSpec {
     /// Name of the set; the emitted crate gets a `controller::set::NAME`.
     pub name: String,
@@ -55,9 +129,34 @@ pub struct ContactSetSpec {
     pub contacts: Vec<String>,
 }
 
-/// `[[poses]]`: one nominal pose, one entry of the gain table.
+impl ContactSetSpec {
+    /// The set `name` of the `[[contacts]]` named in `contacts`, the first
+    /// the anchor.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::ContactSetSpec;
+    /// let double = ContactSetSpec::new("double", ["l_sole", "r_sole"]);
+    /// assert_eq!(double.contacts, ["l_sole", "r_sole"]);
+    /// ```
+    pub fn new<I, S>(name: impl Into<String>, contacts: I) -> Self
+    where
+        I: IntoIterator<Item = S>,
+        S: Into<String>,
+    {
+        ContactSetSpec {
+            name: name.into(),
+            contacts: contacts.into_iter().map(Into::into).collect(),
+        }
+    }
+}
+
+/// `[[poses]]`: one nominal pose, one entry of the gain table. Built with
+/// [`PoseSpec::new`] outside this crate.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[non_exhaustive]
 pub struct PoseSpec {
     /// Name of the pose (reports, `controller.json`).
     pub name: String,
@@ -70,6 +169,76 @@ pub struct PoseSpec {
     /// Joint angles (rad or m) by joint name; unnamed joints are 0.
     #[serde(default)]
     pub joints: BTreeMap<String, f64>,
+}
+
+impl PoseSpec {
+    /// The pose `name` holding the contact set `set`, at schedule 0 with
+    /// every joint at 0.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::PoseSpec;
+    /// let stand = PoseSpec::new("stand", "double");
+    /// assert!(stand.schedule == 0.0 && stand.joints.is_empty());
+    /// ```
+    pub fn new(name: impl Into<String>, set: impl Into<String>) -> Self {
+        PoseSpec {
+            name: name.into(),
+            set: set.into(),
+            schedule: 0.0,
+            joints: BTreeMap::new(),
+        }
+    }
+
+    /// The value of the scheduling variable at this pose (`schedule`).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::PoseSpec;
+    /// assert_eq!(PoseSpec::new("squat", "double").schedule(0.3).schedule, 0.3);
+    /// ```
+    pub fn schedule(mut self, schedule: f64) -> Self {
+        self.schedule = schedule;
+        self
+    }
+
+    /// One joint angle (rad or m), added to `joints` (replacing an earlier
+    /// value of that joint).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::PoseSpec;
+    /// let bent = PoseSpec::new("bent", "double").joint("l_knee_pitch", 0.3).joint("r_knee_pitch", 0.3);
+    /// assert_eq!(bent.joints["r_knee_pitch"], 0.3);
+    /// ```
+    pub fn joint(mut self, name: impl Into<String>, angle: f64) -> Self {
+        self.joints.insert(name.into(), angle);
+        self
+    }
+
+    /// The joint angles by name (`joints`), replacing any given before.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::PoseSpec;
+    /// let a = 0.15;
+    /// let squat = PoseSpec::new("squat_0.3", "double")
+    ///     .schedule(0.3)
+    ///     .joints([("l_hip_pitch", -a), ("l_knee_pitch", 2.0 * a), ("l_ankle_pitch", -a)]);
+    /// assert_eq!(squat.joints.len(), 3);
+    /// ```
+    pub fn joints<I, S>(mut self, joints: I) -> Self
+    where
+        I: IntoIterator<Item = (S, f64)>,
+        S: Into<String>,
+    {
+        self.joints = joints.into_iter().map(|(n, a)| (n.into(), a)).collect();
+        self
+    }
 }
 
 /// Which controller.
@@ -94,9 +263,12 @@ pub enum DesignKind {
     Discrete,
 }
 
-/// `[controller]`: kind and weights. Every field has a default.
+/// `[controller]`: kind and weights. Every field has a default
+/// ([`ControllerSpec::default`], an `lqr` with every weight at its
+/// default); the setters below set one key each.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[non_exhaustive]
 pub struct ControllerSpec {
     /// `"lqr"` (default) or `"lqr-momentum"`.
     #[serde(default)]
@@ -146,9 +318,253 @@ pub struct ControllerSpec {
     pub q_slide: Option<f64>,
 }
 
+impl ControllerSpec {
+    /// A joint-space LQR (`kind = "lqr"`) with every weight at its default:
+    /// the same as [`ControllerSpec::default`].
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::{ControllerKind, ControllerSpec};
+    /// let c = ControllerSpec::lqr().q_pos(200.0).q_vel(0.01);
+    /// assert_eq!(c.kind, ControllerKind::Lqr);
+    /// ```
+    pub fn lqr() -> Self {
+        Self::default()
+    }
+
+    /// An LQR-momentum controller (`kind = "lqr-momentum"`) with every
+    /// weight at its default.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::{ControllerKind, ControllerSpec};
+    /// let c = ControllerSpec::lqr_momentum().q_com([1.0, 1.0, 10.0]);
+    /// assert_eq!(c.kind, ControllerKind::LqrMomentum);
+    /// ```
+    pub fn lqr_momentum() -> Self {
+        Self::default().kind(ControllerKind::LqrMomentum)
+    }
+
+    /// The controller kind (`kind`).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::{ControllerKind, ControllerSpec};
+    /// let c = ControllerSpec::default().kind(ControllerKind::LqrMomentum);
+    /// assert_eq!(c, ControllerSpec::lqr_momentum());
+    /// ```
+    pub fn kind(mut self, kind: ControllerKind) -> Self {
+        self.kind = kind;
+        self
+    }
+
+    /// Continuous LQR checked at `dt`, or a discrete LQR (`design`).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::{ControllerSpec, DesignKind};
+    /// let c = ControllerSpec::lqr().design(DesignKind::Discrete).dt(0.002);
+    /// assert_eq!(c.design, DesignKind::Discrete);
+    /// ```
+    pub fn design(mut self, design: DesignKind) -> Self {
+        self.design = design;
+        self
+    }
+
+    /// The control period in s (`dt`).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::ControllerSpec;
+    /// assert_eq!(ControllerSpec::lqr().dt(0.001).dt, Some(0.001));
+    /// ```
+    pub fn dt(mut self, dt: f64) -> Self {
+        self.dt = Some(dt);
+        self
+    }
+
+    /// The finite-difference step of the linearization (`epsilon`).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::ControllerSpec;
+    /// assert_eq!(ControllerSpec::lqr().epsilon(1e-5).epsilon, Some(1e-5));
+    /// ```
+    pub fn epsilon(mut self, epsilon: f64) -> Self {
+        self.epsilon = Some(epsilon);
+        self
+    }
+
+    /// The `lqr` weight on every `Δθ` (`q_pos`).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::ControllerSpec;
+    /// assert_eq!(ControllerSpec::lqr().q_pos(200.0).q_pos, Some(200.0));
+    /// ```
+    pub fn q_pos(mut self, q_pos: f64) -> Self {
+        self.q_pos = Some(q_pos);
+        self
+    }
+
+    /// The `lqr` weight on every `Δθ̇` (`q_vel`).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::ControllerSpec;
+    /// assert_eq!(ControllerSpec::lqr().q_vel(0.01).q_vel, Some(0.01));
+    /// ```
+    pub fn q_vel(mut self, q_vel: f64) -> Self {
+        self.q_vel = Some(q_vel);
+        self
+    }
+
+    /// The weight on every torque (`r`).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::ControllerSpec;
+    /// assert_eq!(ControllerSpec::lqr().r(1.0).r, Some(1.0));
+    /// ```
+    pub fn r(mut self, r: f64) -> Self {
+        self.r = Some(r);
+        self
+    }
+
+    /// The `lqr-momentum` diagonal of `Q_com` (`q_com`).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::ControllerSpec;
+    /// let c = ControllerSpec::lqr_momentum().q_com([1e3, 1e3, 1e4]);
+    /// assert_eq!(c.q_com, Some([1e3, 1e3, 1e4]));
+    /// ```
+    pub fn q_com(mut self, q_com: [f64; 3]) -> Self {
+        self.q_com = Some(q_com);
+        self
+    }
+
+    /// The `lqr-momentum` diagonal of `Q_G` on `[linear; angular]`
+    /// momentum (`q_momentum`).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::ControllerSpec;
+    /// let c = ControllerSpec::lqr_momentum().q_momentum([1.0, 1.0, 1.0, 0.1, 0.1, 0.1]);
+    /// assert_eq!(c.q_momentum.map(|q| q[3]), Some(0.1));
+    /// ```
+    pub fn q_momentum(mut self, q_momentum: [f64; 6]) -> Self {
+        self.q_momentum = Some(q_momentum);
+        self
+    }
+
+    /// The `lqr-momentum` regularization on every `Δθ` (`q_reg_pos`).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::ControllerSpec;
+    /// assert_eq!(ControllerSpec::lqr_momentum().q_reg_pos(1e-2).q_reg_pos, Some(1e-2));
+    /// ```
+    pub fn q_reg_pos(mut self, q_reg_pos: f64) -> Self {
+        self.q_reg_pos = Some(q_reg_pos);
+        self
+    }
+
+    /// The `lqr-momentum` regularization on every `Δθ̇` (`q_reg_vel`).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::ControllerSpec;
+    /// assert_eq!(ControllerSpec::lqr_momentum().q_reg_vel(1e-3).q_reg_vel, Some(1e-3));
+    /// ```
+    pub fn q_reg_vel(mut self, q_reg_vel: f64) -> Self {
+        self.q_reg_vel = Some(q_reg_vel);
+        self
+    }
+
+    /// The weight on each flat contact's centre-of-pressure displacement
+    /// (`q_cop`).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::ControllerSpec;
+    /// assert_eq!(ControllerSpec::lqr().q_cop(1e4).q_cop, Some(1e4));
+    /// ```
+    pub fn q_cop(mut self, q_cop: f64) -> Self {
+        self.q_cop = Some(q_cop);
+        self
+    }
+
+    /// The weight on each flat contact's tangential force over its
+    /// normal force (`q_slide`).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::ControllerSpec;
+    /// assert_eq!(ControllerSpec::lqr().q_slide(5e4).q_slide, Some(5e4));
+    /// ```
+    pub fn q_slide(mut self, q_slide: f64) -> Self {
+        self.q_slide = Some(q_slide);
+        self
+    }
+
+    /// One joint's factor on `r` (`r_joints = { name = factor }`), added to
+    /// those given before (replacing an earlier factor of that joint).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::ControllerSpec;
+    /// let c = ControllerSpec::lqr().r_joint("l_ankle_roll", 30.0).r_joint("r_ankle_roll", 30.0);
+    /// assert_eq!(c.r_joints.map(|m| m.len()), Some(2));
+    /// ```
+    pub fn r_joint(mut self, name: impl Into<String>, factor: f64) -> Self {
+        self.r_joints
+            .get_or_insert_with(BTreeMap::new)
+            .insert(name.into(), factor);
+        self
+    }
+
+    /// The per-joint factors on `r` by joint name (`r_joints`), replacing
+    /// any given before.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::ControllerSpec;
+    /// let c = ControllerSpec::lqr().r_joints([("l_ankle_roll", 30.0), ("r_ankle_roll", 30.0)]);
+    /// assert_eq!(c, ControllerSpec::lqr().r_joint("r_ankle_roll", 30.0).r_joint("l_ankle_roll", 30.0));
+    /// ```
+    pub fn r_joints<I, S>(mut self, factors: I) -> Self
+    where
+        I: IntoIterator<Item = (S, f64)>,
+        S: Into<String>,
+    {
+        self.r_joints = Some(factors.into_iter().map(|(n, f)| (n.into(), f)).collect());
+        self
+    }
+}
+
 /// `[[reduced]]`: a reduced-model controller (Yamane 2012) about one pose.
+/// Built with [`ReducedSpec::new`] outside this crate.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
+#[non_exhaustive]
 pub struct ReducedSpec {
     /// Name; the crate gets `reduced::NAME` (a type with `step`).
     pub name: String,
@@ -171,6 +587,84 @@ pub struct ReducedSpec {
     /// ω = 100 rad/s, ζ = 1; `[0, 0]`: none).
     #[serde(default)]
     pub joint_pd: Option<[f64; 2]>,
+}
+
+impl ReducedSpec {
+    /// The `k`-DoF reduced controller `name` about the pose `pose`, every
+    /// weight at its default.
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::ReducedSpec;
+    /// let k2 = ReducedSpec::new("k2", "stand", 2);
+    /// assert_eq!((k2.k, k2.q1), (2, None));
+    /// ```
+    pub fn new(name: impl Into<String>, pose: impl Into<String>, k: usize) -> Self {
+        ReducedSpec {
+            name: name.into(),
+            pose: pose.into(),
+            k,
+            q1: None,
+            q2: None,
+            r: None,
+            joint_pd: None,
+        }
+    }
+
+    /// The weight on the reduced positions (`q1`).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::ReducedSpec;
+    /// assert_eq!(ReducedSpec::new("k2", "stand", 2).q1(50.0).q1, Some(50.0));
+    /// ```
+    pub fn q1(mut self, q1: f64) -> Self {
+        self.q1 = Some(q1);
+        self
+    }
+
+    /// The weight on the reduced velocities (`q2`).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::ReducedSpec;
+    /// assert_eq!(ReducedSpec::new("k2", "stand", 2).q2(1e-2).q2, Some(1e-2));
+    /// ```
+    pub fn q2(mut self, q2: f64) -> Self {
+        self.q2 = Some(q2);
+        self
+    }
+
+    /// The weight on the reduced inputs (`r`).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::ReducedSpec;
+    /// assert_eq!(ReducedSpec::new("k2", "stand", 2).r(1e-3).r, Some(1e-3));
+    /// ```
+    pub fn r(mut self, r: f64) -> Self {
+        self.r = Some(r);
+        self
+    }
+
+    /// The null-space joint PD `[k_p, k_d]` per unit of joint inertia
+    /// (`joint_pd`; `[0, 0]`: none).
+    ///
+    /// # Example
+    ///
+    /// ```
+    /// use tauforge::config::tables::ReducedSpec;
+    /// let k5 = ReducedSpec::new("k5", "stand", 5).joint_pd([0.0, 0.0]);
+    /// assert_eq!(k5.joint_pd, Some([0.0, 0.0]));
+    /// ```
+    pub fn joint_pd(mut self, kp_kd: [f64; 2]) -> Self {
+        self.joint_pd = Some(kp_kd);
+        self
+    }
 }
 
 /// Why the controller part of a config is wrong: `element` names the table
@@ -544,6 +1038,87 @@ mod tests {
             schedule,
             joints: joints.iter().map(|(n, a)| (n.to_string(), *a)).collect(),
         }
+    }
+
+    /// Every key of the spec tables has a setter: each is set away from its
+    /// default, and the destructurings (no `..`) stop compiling when a key
+    /// is added, until it gets a setter here too.
+    #[test]
+    fn every_key_has_a_setter() {
+        let ContactSpec {
+            name,
+            frame,
+            kind,
+            corners,
+        } = ContactSpec::point("c").frame("f").corners([[1.0; 3]]);
+        assert_eq!(
+            (name.as_str(), frame.as_deref(), kind, corners),
+            ("c", Some("f"), ContactKind::Point, vec![[1.0; 3]])
+        );
+        let ContactSetSpec { name, contacts } = ContactSetSpec::new("s", ["c"]);
+        assert_eq!((name.as_str(), contacts), ("s", vec!["c".to_string()]));
+        let PoseSpec {
+            name,
+            set,
+            schedule,
+            joints,
+        } = PoseSpec::new("p", "s").schedule(1.0).joint("j", 2.0);
+        assert_eq!((name.as_str(), set.as_str(), schedule), ("p", "s", 1.0));
+        assert_eq!(joints, [("j".to_string(), 2.0)].into_iter().collect());
+        let ControllerSpec {
+            kind,
+            design,
+            dt,
+            epsilon,
+            q_pos,
+            q_vel,
+            r,
+            r_joints,
+            q_com,
+            q_momentum,
+            q_reg_pos,
+            q_reg_vel,
+            q_cop,
+            q_slide,
+        } = ControllerSpec::lqr_momentum()
+            .design(DesignKind::Discrete)
+            .dt(1.0)
+            .epsilon(2.0)
+            .q_pos(3.0)
+            .q_vel(4.0)
+            .r(5.0)
+            .r_joint("j", 6.0)
+            .q_com([7.0; 3])
+            .q_momentum([8.0; 6])
+            .q_reg_pos(9.0)
+            .q_reg_vel(10.0)
+            .q_cop(11.0)
+            .q_slide(12.0);
+        assert_eq!((kind, design), (ControllerKind::LqrMomentum, DesignKind::Discrete));
+        assert_eq!(
+            [dt, epsilon, q_pos, q_vel, r, q_reg_pos, q_reg_vel, q_cop, q_slide],
+            [1.0, 2.0, 3.0, 4.0, 5.0, 9.0, 10.0, 11.0, 12.0].map(Some)
+        );
+        assert_eq!(r_joints, Some([("j".to_string(), 6.0)].into_iter().collect()));
+        assert_eq!((q_com, q_momentum), (Some([7.0; 3]), Some([8.0; 6])));
+        let ReducedSpec {
+            name,
+            pose,
+            k,
+            q1,
+            q2,
+            r,
+            joint_pd,
+        } = ReducedSpec::new("r", "p", 3)
+            .q1(1.0)
+            .q2(2.0)
+            .r(3.0)
+            .joint_pd([4.0, 5.0]);
+        assert_eq!((name.as_str(), pose.as_str(), k), ("r", "p", 3));
+        assert_eq!(
+            (q1, q2, r, joint_pd),
+            (Some(1.0), Some(2.0), Some(3.0), Some([4.0, 5.0]))
+        );
     }
 
     #[test]
