@@ -309,7 +309,7 @@ pub struct ControllerSpec {
     pub q_reg_vel: Option<f64>,
     /// Weight on each flat contact's linearized sole moments `(τ_x, τ_y)`
     /// divided by the nominal normal force, i.e. the CoP displacement in m
-    /// ([`super::wrench`]); default 0 (no term). Either kind.
+    /// ([`crate::control::wrench`]); default 0 (no term). Either kind.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub q_cop: Option<f64>,
     /// Weight on each flat contact's linearized tangential forces
