@@ -6,6 +6,7 @@
 
 /// Why a control-design computation failed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum LinalgError {
     /// A matrix has the wrong shape.
     #[error("dimension mismatch for {what}: expected {expected:?}, got {got:?}")]

@@ -3,6 +3,7 @@
 
 /// Why generation failed.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum GenerateError {
     /// The robot did not load.
     #[error(transparent)]

@@ -16,6 +16,7 @@ use std::path::{Path, PathBuf};
 
 /// The generated module, in memory.
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub struct Generated {
     /// The model it was generated from.
     pub model: Model,
@@ -35,6 +36,7 @@ pub struct Generated {
 
 /// A designed controller: the resolved config tables and the gain schedule.
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub struct Controller {
     /// The config's controller tables, resolved against the model.
     pub resolved: ResolvedController,

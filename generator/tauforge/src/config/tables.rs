@@ -671,6 +671,7 @@ impl ReducedSpec {
 /// entry (e.g. `poses[2] "squat_3"`).
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 #[error("{element}: {reason}")]
+#[non_exhaustive]
 pub struct SpecError {
     /// The entry.
     pub element: String,
@@ -707,6 +708,7 @@ pub fn resolve(
 /// A config's controller tables resolved against a model: the full
 /// controller's design inputs and the `[[reduced]]` controllers.
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub struct Resolved {
     /// Contacts, contact sets, poses and design options.
     pub controller: ResolvedController,

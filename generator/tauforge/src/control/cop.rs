@@ -65,6 +65,7 @@ impl SoleGeometry {
 
 /// Why [`centers_of_pressure`] failed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum CopError {
     /// The force vector's length is not the sum of the contact dimensions.
     #[error("force has length {got}, the contacts need {expected}")]
@@ -108,6 +109,7 @@ pub enum CopError {
 
 /// The CoP of one flat contact.
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct CenterOfPressure {
     /// Index of the contact in the contact list.
     pub contact: usize,

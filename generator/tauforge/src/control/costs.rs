@@ -39,6 +39,7 @@ pub fn task_space_cost(t: &DMatrix<f64>, q_hat: &DMatrix<f64>) -> Result<DMatrix
 
 /// Weights of the LQR-momentum cost ([`momentum_cost`]); all diagonal.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct MomentumWeights {
     /// `Q_com = diag(q_com)` on `Δx_com` (m⁻²), eq. (24).
     pub q_com: [f64; 3],
@@ -132,6 +133,7 @@ pub fn centroidal_momentum(model: &Model, q: &[f64]) -> Result<(DMatrix<f64>, f6
 
 /// Result of [`momentum_cost`].
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub struct MomentumCost {
     /// `Q = blkdiag(Q₁, Q₂) + Q_R` (2NV × 2NV), eq. (27).
     pub q: DMatrix<f64>,

@@ -62,6 +62,7 @@ impl StateCost {
 
 /// Options of [`design_lqr`].
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct DesignOptions {
     /// The state cost `Q`.
     pub cost: StateCost,
@@ -125,6 +126,7 @@ impl Default for DesignOptions {
 
 /// A whole-body LQR design and its diagnostics.
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub struct WholeBodyLqr {
     /// The nominal configuration `q₀`.
     pub q0: Vec<f64>,
@@ -193,6 +195,7 @@ pub struct WholeBodyLqr {
 
 /// Wall-clock time of each step of [`design_lqr`].
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[non_exhaustive]
 pub struct DesignTimings {
     /// [`static_feedforward`] (and the CoP).
     pub feedforward: Duration,
@@ -229,6 +232,7 @@ impl DesignTimings {
 /// `n·u·σ_max < σ ≤ SIGNIFICANT_RTOL·σ_max` (finite-difference noise and
 /// O(ε²) truncation), significant above.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct SingularCensus {
     /// `σ_max`.
     pub sigma_max: f64,

@@ -54,6 +54,7 @@ pub fn layout(model: &Model) -> Vec<Coord> {
 
 /// Why a linearization or design step failed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum LinearizeError {
     /// The model has no free-flyer base (the pipeline assumes one).
     #[error("the model must have a floating (free-flyer) base as body 0")]
@@ -119,6 +120,7 @@ pub struct FlatnessError {
 
 /// Result of [`nominal_pose_on_ground`].
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct NominalPose {
     /// The configuration `q₀` (dim NQ).
     pub q: Vec<f64>,
@@ -237,6 +239,7 @@ pub fn nominal_pose_on_ground(
 
 /// Result of [`static_feedforward`].
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub struct FeedForward {
     /// `τ₀` (dim NV − 6).
     pub tau: DVector<f64>,
@@ -345,6 +348,7 @@ pub fn static_feedforward(
 
 /// Result of [`linearize`]: eq. (8)–(12).
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub struct Linearization {
     /// `A = [[0, I], [Γ, Λ]]` (2NV × 2NV), eq. (12).
     pub a: DMatrix<f64>,
@@ -468,6 +472,7 @@ pub(crate) fn central_differences(
 
 /// Result of [`kinetic_energy_projection`]: eqs. (13)–(14).
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub struct Projection {
     /// `P = U Î Uᵀ` (NV × NV): the orthogonal projector onto `range(Φ₀)`
     /// (= `null(J_c)`), with `PΦ₀ = Φ₀`.

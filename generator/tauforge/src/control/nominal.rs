@@ -29,6 +29,7 @@ use nalgebra::{DMatrix, DVector};
 
 /// Options of [`nominal_pose_flat`].
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct NominalOptions {
     /// A contact whose height (m) and tilt components are all below this
     /// is already on the ground: no IK is run if every contact is (default
@@ -67,6 +68,7 @@ impl Default for NominalOptions {
 
 /// Why [`nominal_pose_flat`] failed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum NominalError {
     /// Bad model, lengths or frames (from the anchor placement).
     #[error("{0}")]
@@ -149,6 +151,7 @@ pub struct ContactFlatness {
 
 /// Result of [`nominal_pose_flat`].
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct FlatPose {
     /// The configuration `q₀` (dim NQ): anchor at the identity at `z = 0`.
     pub q: Vec<f64>,

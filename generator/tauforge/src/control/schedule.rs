@@ -43,6 +43,7 @@ pub struct ScheduleEntry {
 
 /// The designed table.
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub struct GainSchedule {
     /// Contact-set names, by index.
     pub sets: Vec<String>,
@@ -61,6 +62,7 @@ pub struct GainSchedule {
 /// Why a schedule could not be designed.
 #[derive(Clone, Debug, thiserror::Error)]
 #[error("poses[{index}] \"{pose}\": {reason}")]
+#[non_exhaustive]
 pub struct ScheduleError {
     /// Config index of the pose.
     pub index: usize,

@@ -35,6 +35,7 @@ use nalgebra::{DMatrix, DVector};
 
 /// The linearized contact force `Δf_c ≈ C x + D u` about `(q₀, v₀, τ₀)`.
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub struct WrenchLinearization {
     /// The nominal contact force `f_c(q₀, v₀, τ₀)` (m).
     pub f0: DVector<f64>,
@@ -46,6 +47,7 @@ pub struct WrenchLinearization {
 
 /// Weights of the contact-wrench cost (both `≥ 0`; zero skips the term).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[non_exhaustive]
 pub struct WrenchWeights {
     /// Weight on each flat contact's `(τ_x, τ_y)/f_z0`, the linearized CoP
     /// displacement (m⁻²).
@@ -76,6 +78,7 @@ impl WrenchWeights {
 
 /// The cost blocks of [`wrench_cost`].
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub struct WrenchCost {
     /// `CᵀWC` (2NV × 2NV), added to `Q`.
     pub q: DMatrix<f64>,

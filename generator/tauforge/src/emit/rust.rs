@@ -13,6 +13,7 @@ use quote::{format_ident, quote};
 
 /// Why a program cannot be emitted.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum EmitError {
     /// A constant is NaN or infinite: the model would produce it at run time.
     #[error("function `{function}`: constant {value} is not finite")]

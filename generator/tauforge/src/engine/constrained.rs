@@ -48,6 +48,7 @@ pub struct ConstrainedDynamics {
 
 /// Why the constrained dynamics could not be formed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum ConstrainedError {
     /// M is not positive definite at this configuration.
     #[error("mass matrix is not positive definite at this configuration")]

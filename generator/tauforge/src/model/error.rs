@@ -12,6 +12,7 @@ use std::fmt;
 /// Displays as `{file}:{line}: {element}: {reason}`, or
 /// `{file}: {element}: {reason}` when the line is unknown.
 #[derive(Clone, Debug, PartialEq, Eq)]
+#[non_exhaustive]
 pub struct ModelError {
     /// The file (or source name given to [`super::urdf::parse`]).
     pub file: String,

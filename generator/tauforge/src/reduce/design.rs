@@ -26,6 +26,7 @@ pub struct ResolvedReduced {
 
 /// A designed reduced controller.
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub struct ReducedDesign {
     /// Its name.
     pub name: String,

@@ -38,6 +38,7 @@ use crate::engine::constrained::ConstrainedError;
 
 /// Why a model reduction step failed.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum ReduceError {
     /// The requested number of reduced DoF is not in `1..=rank(Φ₀)`.
     #[error("k = {k} reduced DoF requested, but Φ₀ has rank {rank} (need 1 ≤ k ≤ rank)")]

@@ -106,6 +106,7 @@ pub fn joint_inertia(model: &Model, q0: &[f64]) -> Result<DVector<f64>, ReduceEr
 
 /// Options of [`design_reduced`].
 #[derive(Clone, Debug, PartialEq)]
+#[non_exhaustive]
 pub struct ReducedLqrOptions {
     /// Reduced DoF `k`.
     pub k: usize,
@@ -266,6 +267,7 @@ pub fn reduced_model(
 
 /// A reduced-model LQR controller and its diagnostics.
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub struct ReducedController {
     /// The reduction (`Ū`, `M̂`, maps, singular values, KE share).
     pub reduction: Reduction,

@@ -44,6 +44,7 @@ use tauforge_runtime::control::Coord;
 
 /// A `k`-DoF reduction of the constrained dynamics at `θ₀`.
 #[derive(Clone, Debug)]
+#[non_exhaustive]
 pub struct Reduction {
     /// Reduced DoF `k`.
     pub k: usize,

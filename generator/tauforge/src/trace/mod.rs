@@ -60,6 +60,7 @@ pub use sym::{record, record_in, Ctx, IntoOutputs, Sym};
 
 /// What can go wrong when recording or evaluating a trace.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
 pub enum TraceError {
     /// Two input groups of one recording share a name.
     #[error("input group {0:?} declared twice")]
