@@ -734,6 +734,26 @@ pub fn resolve_with_reduced(
             "a [controller] needs at least one [[contact_sets]] entry",
         ));
     }
+    // Table by table, in the order they refer to each other: a set names
+    // contacts, a pose a set, a reduced controller a pose.
+    let rc = resolve_contacts(model, contacts)?;
+    let rs = resolve_sets(&rc, sets)?;
+    let rp = resolve_poses(model, &rs, poses)?;
+    let options = design_options(model, controller)?;
+    let rr = resolve_reduced(controller, &rp, reduced, &options)?;
+    Ok(Resolved {
+        controller: ResolvedController {
+            contacts: rc,
+            sets: rs,
+            poses: rp,
+            options,
+        },
+        reduced: rr,
+    })
+}
+
+/// `[[contacts]]`: each frame by name, the corners checked.
+fn resolve_contacts(model: &Model, contacts: &[ContactSpec]) -> Result<Vec<ResolvedContact>, SpecError> {
     let mut rc = Vec::new();
     for (i, c) in contacts.iter().enumerate() {
         let el = format!("contacts[{i}] \"{}\"", c.name);
@@ -766,6 +786,11 @@ pub fn resolve_with_reduced(
             corners: c.corners.clone(),
         });
     }
+    Ok(rc)
+}
+
+/// `[[contact_sets]]`: each set as indices into the resolved contacts.
+fn resolve_sets(rc: &[ResolvedContact], sets: &[ContactSetSpec]) -> Result<Vec<(String, Vec<usize>)>, SpecError> {
     let mut rs: Vec<(String, Vec<usize>)> = Vec::new();
     for (i, s) in sets.iter().enumerate() {
         let el = format!("contact_sets[{i}] \"{}\"", s.name);
@@ -791,6 +816,17 @@ pub fn resolve_with_reduced(
     if rs.len() > u16::MAX as usize {
         return Err(err("contact_sets", "too many sets"));
     }
+    Ok(rs)
+}
+
+/// `[[poses]]`: each pose's set by name and its joint angles (dim NQ − 7,
+/// the neutral configuration's where not given); the robot needs a
+/// free-flyer base.
+fn resolve_poses(
+    model: &Model,
+    rs: &[(String, Vec<usize>)],
+    poses: &[PoseSpec],
+) -> Result<Vec<ResolvedPose>, SpecError> {
     // Joint name → (q index, kind), over the joints with coordinates.
     let joints: BTreeMap<&str, (usize, JointKind)> = model
         .bodies
@@ -857,33 +893,73 @@ pub fn resolve_with_reduced(
             joints: q[base_nq..].to_vec(),
         });
     }
+    Ok(rp)
+}
+
+/// The gain method of a `design` key.
+fn sampled_design(design: DesignKind) -> SampledDesign {
+    match design {
+        DesignKind::Continuous => SampledDesign::ContinuousChecked,
+        DesignKind::Discrete => SampledDesign::Dare,
+    }
+}
+
+/// `[controller]`: the design options, every weight checked.
+fn design_options(model: &Model, controller: &ControllerSpec) -> Result<DesignOptions, SpecError> {
     let el = "controller";
     let mut options = DesignOptions::default();
     options.r = positive(el, "r", controller.r, options.r)?;
     if let Some(rj) = &controller.r_joints {
-        let nu = model.nv - 6;
-        let mut scale = vec![1.0; nu];
-        for (name, &f) in rj {
-            let b = model
-                .bodies
-                .iter()
-                .find(|b| {
-                    b.joint_name == *name && b.kind != JointKind::FreeFlyer && b.mimic.is_none() && b.kind.nv() == 1
-                })
-                .ok_or_else(|| {
-                    err(
-                        el,
-                        format!("r_joints: \"{name}\" is not a 1-DoF joint of robot \"{}\"", model.name),
-                    )
-                })?;
-            if !(f > 0.0 && f.is_finite()) {
-                return Err(err(el, format!("r_joints: \"{name}\" = {f} must be finite and > 0")));
-            }
-            scale[b.idx_v - 6] = f;
-        }
-        options.r_scale = scale;
+        options.r_scale = r_scale(model, rj)?;
     }
-    options.cost = match controller.kind {
+    options.cost = state_cost(controller)?;
+    options.method = sampled_design(controller.design);
+    for (what, w) in [("q_cop", controller.q_cop), ("q_slide", controller.q_slide)] {
+        if let Some(w) = w {
+            if !(w >= 0.0 && w.is_finite()) {
+                return Err(err(el, format!("{what} = {w} must be finite and ≥ 0")));
+            }
+        }
+    }
+    options.wrench = crate::control::wrench::WrenchWeights {
+        q_cop: controller.q_cop.unwrap_or(0.0),
+        q_slide: controller.q_slide.unwrap_or(0.0),
+    };
+    options.epsilon = positive(el, "epsilon", controller.epsilon, options.epsilon)?;
+    options.dt = Some(positive(el, "dt", controller.dt, options.dt.unwrap_or(1e-3))?);
+    Ok(options)
+}
+
+/// `r_joints`: the factor on `r` of every torque (dim NV − 6), 1 where
+/// not given.
+fn r_scale(model: &Model, rj: &BTreeMap<String, f64>) -> Result<Vec<f64>, SpecError> {
+    let el = "controller";
+    let nu = model.nv - 6;
+    let mut scale = vec![1.0; nu];
+    for (name, &f) in rj {
+        let b = model
+            .bodies
+            .iter()
+            .find(|b| b.joint_name == *name && b.kind != JointKind::FreeFlyer && b.mimic.is_none() && b.kind.nv() == 1)
+            .ok_or_else(|| {
+                err(
+                    el,
+                    format!("r_joints: \"{name}\" is not a 1-DoF joint of robot \"{}\"", model.name),
+                )
+            })?;
+        if !(f > 0.0 && f.is_finite()) {
+            return Err(err(el, format!("r_joints: \"{name}\" = {f} must be finite and > 0")));
+        }
+        scale[b.idx_v - 6] = f;
+    }
+    Ok(scale)
+}
+
+/// The state cost of the controller's kind, from the weights of that kind
+/// (the other kind's weights are an error).
+fn state_cost(controller: &ControllerSpec) -> Result<StateCost, SpecError> {
+    let el = "controller";
+    Ok(match controller.kind {
         ControllerKind::Lqr => {
             if controller.q_com.is_some()
                 || controller.q_momentum.is_some()
@@ -925,24 +1001,17 @@ pub fn resolve_with_reduced(
             }
             StateCost::Momentum(w)
         }
-    };
-    options.method = match controller.design {
-        DesignKind::Continuous => SampledDesign::ContinuousChecked,
-        DesignKind::Discrete => SampledDesign::Dare,
-    };
-    for (what, w) in [("q_cop", controller.q_cop), ("q_slide", controller.q_slide)] {
-        if let Some(w) = w {
-            if !(w >= 0.0 && w.is_finite()) {
-                return Err(err(el, format!("{what} = {w} must be finite and ≥ 0")));
-            }
-        }
-    }
-    options.wrench = crate::control::wrench::WrenchWeights {
-        q_cop: controller.q_cop.unwrap_or(0.0),
-        q_slide: controller.q_slide.unwrap_or(0.0),
-    };
-    options.epsilon = positive(el, "epsilon", controller.epsilon, options.epsilon)?;
-    options.dt = Some(positive(el, "dt", controller.dt, options.dt.unwrap_or(1e-3))?);
+    })
+}
+
+/// `[[reduced]]`: each controller's pose by name and its options, `dt`,
+/// `epsilon` and the gain method those of the full controller.
+fn resolve_reduced(
+    controller: &ControllerSpec,
+    rp: &[ResolvedPose],
+    reduced: &[ReducedSpec],
+    options: &DesignOptions,
+) -> Result<Vec<ResolvedReduced>, SpecError> {
     let mut rr: Vec<ResolvedReduced> = Vec::new();
     for (i, r) in reduced.iter().enumerate() {
         let el = format!("reduced[{i}] \"{}\"", r.name);
@@ -972,17 +1041,13 @@ pub fn resolve_with_reduced(
             Some([kp, kd]) if kp >= 0.0 && kd >= 0.0 && kp.is_finite() && kd.is_finite() => Some((kp, kd)),
             Some(pd) => return Err(err(el, format!("joint_pd = {pd:?} must be finite and ≥ 0"))),
         };
-        let method = match controller.design {
-            DesignKind::Continuous => SampledDesign::ContinuousChecked,
-            DesignKind::Discrete => SampledDesign::Dare,
-        };
         let options = crate::reduce::ReducedLqrOptions {
             k: r.k,
             q1: positive(&el, "q1", r.q1, d.q1)?,
             q2: positive(&el, "q2", r.q2, d.q2)?,
             r: positive(&el, "r", r.r, d.r)?,
             dt: options.dt,
-            method,
+            method: sampled_design(controller.design),
             joint_pd,
             epsilon: options.epsilon,
             ..d
@@ -993,15 +1058,7 @@ pub fn resolve_with_reduced(
             options,
         });
     }
-    Ok(Resolved {
-        controller: ResolvedController {
-            contacts: rc,
-            sets: rs,
-            poses: rp,
-            options,
-        },
-        reduced: rr,
-    })
+    Ok(rr)
 }
 
 #[cfg(test)]
