@@ -76,6 +76,33 @@ fn operand(p: &Program, i: usize, scalar: ScalarType) -> TokenStream {
 
 /// The function body and signature.
 pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenStream, EmitError> {
+    check_constants(p)?;
+    let name = format_ident!("{}", p.name);
+    let (mut params, unpack, unused_inputs) = input_params(p);
+    params.extend(output_params(p));
+    let decls = declarations(p);
+    let stmts = statements(p, scalar);
+    let writes = output_writes(p, scalar);
+    let doc_lines = doc.lines().map(|l| {
+        let l = format!(" {l}");
+        quote!(#[doc = #l])
+    });
+    Ok(quote! {
+        #(#doc_lines)*
+        #[allow(clippy::all, clippy::pedantic, unused_parens, unused_variables)]
+        pub fn #name(#(#params),*) {
+            #(let _ = #unused_inputs;)*
+            #(#unpack)*
+            #(#decls)*
+            #(#stmts)*
+            #(#writes)*
+        }
+    })
+}
+
+/// Every constant must be finite: a NaN or infinity in the trace is one
+/// the model would produce at run time.
+fn check_constants(p: &Program) -> Result<(), EmitError> {
     for op in &p.nodes {
         if let Op::Const(v) = op {
             if !v.is_finite() {
@@ -86,38 +113,12 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
             }
         }
     }
-    let name = format_ident!("{}", p.name);
-    let (sin, cos, sqrt, sincos) = match scalar {
-        ScalarType::F64 => (
-            quote!(libm::sin),
-            quote!(libm::cos),
-            quote!(libm::sqrt),
-            quote!(libm::sincos),
-        ),
-        ScalarType::F32 => (
-            quote!(libm::sinf),
-            quote!(libm::cosf),
-            quote!(libm::sqrtf),
-            quote!(libm::sincosf),
-        ),
-    };
-    // The two halves of one `sincos(a)` (either may be dead), keyed by `a`:
-    // written as one call where the first of them comes.
-    let mut sincos_of: std::collections::HashMap<usize, (Option<usize>, Option<usize>)> = Default::default();
-    for (i, op) in p.nodes.iter().enumerate() {
-        match *op {
-            Op::SinOfSinCos(a) => sincos_of.entry(a).or_default().0 = Some(i),
-            Op::CosOfSinCos(a) => sincos_of.entry(a).or_default().1 = Some(i),
-            _ => {}
-        }
-    }
-    let half = |h: Option<usize>| match h {
-        Some(i) => {
-            let x = var(i);
-            quote!(#x)
-        }
-        None => quote!(_),
-    };
+    Ok(())
+}
+
+/// The input parameters (`name: &[Real; N]`), the statements that unpack
+/// them and the inputs no node reads.
+fn input_params(p: &Program) -> (Vec<TokenStream>, Vec<TokenStream>, Vec<Ident>) {
     // Inputs: destructure each array once, binding used elements to the
     // variable of their Input node and ignoring the rest (no indexing).
     let mut used = vec![Vec::<Option<usize>>::new(); p.inputs.len()];
@@ -155,6 +156,12 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
         .filter(|(k, _)| used[*k].iter().all(|u| u.is_none()))
         .map(|(_, a)| format_ident!("{}", a.name))
         .collect();
+    (params, unpack, unused_inputs)
+}
+
+/// The output parameters (`name: &mut [Real; N]` or `&mut [[Real; C]; R]`).
+fn output_params(p: &Program) -> Vec<TokenStream> {
+    let mut params = Vec::new();
     for (a, _) in p.outputs.iter().zip(&p.results) {
         let an = format_ident!("{}", a.name);
         let ty = match a.shape {
@@ -169,6 +176,11 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
         };
         params.push(quote!(#an: &mut #ty));
     }
+    params
+}
+
+/// The declarations of the computed values.
+fn declarations(p: &Program) -> Vec<TokenStream> {
     // Computed values are declared up front, uninitialised, in a few array
     // patterns, then assigned once each. One `let` per value would nest one
     // lexical scope per value, and LLVM's debug-info emission recurses over
@@ -181,51 +193,109 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
         .filter(|(_, op)| !matches!(op, Op::Input { .. } | Op::Const(_)))
         .map(|(i, _)| var(i))
         .collect();
-    let decls = computed.chunks(DECL_CHUNK).map(|c| {
-        let n = proc_macro2::Literal::usize_unsuffixed(c.len());
-        quote!(let [#(#c),*]: [Real; #n];)
-    });
+    computed
+        .chunks(DECL_CHUNK)
+        .map(|c| {
+            let n = proc_macro2::Literal::usize_unsuffixed(c.len());
+            quote!(let [#(#c),*]: [Real; #n];)
+        })
+        .collect()
+}
+
+/// The `libm` functions of the scalar type.
+struct Libm {
+    sin: TokenStream,
+    cos: TokenStream,
+    sqrt: TokenStream,
+    sincos: TokenStream,
+}
+
+impl Libm {
+    fn of(scalar: ScalarType) -> Self {
+        let (sin, cos, sqrt, sincos) = match scalar {
+            ScalarType::F64 => (
+                quote!(libm::sin),
+                quote!(libm::cos),
+                quote!(libm::sqrt),
+                quote!(libm::sincos),
+            ),
+            ScalarType::F32 => (
+                quote!(libm::sinf),
+                quote!(libm::cosf),
+                quote!(libm::sqrtf),
+                quote!(libm::sincosf),
+            ),
+        };
+        Libm { sin, cos, sqrt, sincos }
+    }
+}
+
+/// The right-hand side of node `i` (None for inputs, constants and the
+/// two halves of a sincos, which are written as one statement).
+fn rhs(p: &Program, i: usize, scalar: ScalarType, libm: &Libm) -> Option<TokenStream> {
+    let o = |j: usize| operand(p, j, scalar);
+    let Libm { sin, cos, sqrt, .. } = libm;
+    Some(match p.nodes[i] {
+        Op::Input { .. } | Op::Const(_) | Op::SinOfSinCos(_) | Op::CosOfSinCos(_) => return None,
+        Op::Add(a, b) => {
+            let (a, b) = (o(a), o(b));
+            quote!(#a + #b)
+        }
+        Op::Sub(a, b) => {
+            let (a, b) = (o(a), o(b));
+            quote!(#a - #b)
+        }
+        Op::Mul(a, b) => {
+            let (a, b) = (o(a), o(b));
+            quote!(#a * #b)
+        }
+        Op::Div(a, b) => {
+            let (a, b) = (o(a), o(b));
+            quote!(#a / #b)
+        }
+        Op::Neg(a) => {
+            let a = o(a);
+            quote!(-#a)
+        }
+        Op::Sqrt(a) => {
+            let a = o(a);
+            quote!(#sqrt(#a))
+        }
+        Op::Sin(a) => {
+            let a = o(a);
+            quote!(#sin(#a))
+        }
+        Op::Cos(a) => {
+            let a = o(a);
+            quote!(#cos(#a))
+        }
+    })
+}
+
+/// The assignments of the computed values, in [`call_first_order`] with
+/// the mirrored pairs as tuple assignments.
+fn statements(p: &Program, scalar: ScalarType) -> Vec<TokenStream> {
+    let libm = Libm::of(scalar);
+    // The two halves of one `sincos(a)` (either may be dead), keyed by `a`:
+    // written as one call where the first of them comes.
+    let mut sincos_of: std::collections::HashMap<usize, (Option<usize>, Option<usize>)> = Default::default();
+    for (i, op) in p.nodes.iter().enumerate() {
+        match *op {
+            Op::SinOfSinCos(a) => sincos_of.entry(a).or_default().0 = Some(i),
+            Op::CosOfSinCos(a) => sincos_of.entry(a).or_default().1 = Some(i),
+            _ => {}
+        }
+    }
+    let half = |h: Option<usize>| match h {
+        Some(i) => {
+            let x = var(i);
+            quote!(#x)
+        }
+        None => quote!(_),
+    };
     let mut stmts = Vec::with_capacity(p.nodes.len());
     let o = |j: usize| operand(p, j, scalar);
-    // The right-hand side of node `i` (None for inputs, constants and the
-    // two halves of a sincos, which are written as one statement).
-    let expr = |i: usize| -> Option<TokenStream> {
-        Some(match p.nodes[i] {
-            Op::Input { .. } | Op::Const(_) | Op::SinOfSinCos(_) | Op::CosOfSinCos(_) => return None,
-            Op::Add(a, b) => {
-                let (a, b) = (o(a), o(b));
-                quote!(#a + #b)
-            }
-            Op::Sub(a, b) => {
-                let (a, b) = (o(a), o(b));
-                quote!(#a - #b)
-            }
-            Op::Mul(a, b) => {
-                let (a, b) = (o(a), o(b));
-                quote!(#a * #b)
-            }
-            Op::Div(a, b) => {
-                let (a, b) = (o(a), o(b));
-                quote!(#a / #b)
-            }
-            Op::Neg(a) => {
-                let a = o(a);
-                quote!(-#a)
-            }
-            Op::Sqrt(a) => {
-                let a = o(a);
-                quote!(#sqrt(#a))
-            }
-            Op::Sin(a) => {
-                let a = o(a);
-                quote!(#sin(#a))
-            }
-            Op::Cos(a) => {
-                let a = o(a);
-                quote!(#cos(#a))
-            }
-        })
-    };
+    let expr = |i: usize| rhs(p, i, scalar, &libm);
     // Mirrored limbs as 2-lane statements (see `pairs`): each pair is
     // written as one tuple assignment, and on x86-64 the pairs LLVM's SLP
     // vectorizer should grow its vector trees from go through a 2-element
@@ -253,6 +323,7 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
                 // The first half reached writes both; the second is done.
                 let Some((s, c)) = sincos_of.remove(&a) else { continue };
                 let (s, c, a) = (half(s), half(c), o(a));
+                let sincos = &libm.sincos;
                 stmts.push(quote!((#s, #c) = #sincos(#a);));
             }
             _ => {
@@ -262,6 +333,11 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
             }
         }
     }
+    stmts
+}
+
+/// The stores into the output parameters.
+fn output_writes(p: &Program, scalar: ScalarType) -> Vec<TokenStream> {
     let mut writes = Vec::new();
     for (a, res) in p.outputs.iter().zip(&p.results) {
         let an = format_ident!("{}", a.name);
@@ -289,21 +365,7 @@ pub fn emit_program(p: &Program, scalar: ScalarType, doc: &str) -> Result<TokenS
             }
         }
     }
-    let doc_lines = doc.lines().map(|l| {
-        let l = format!(" {l}");
-        quote!(#[doc = #l])
-    });
-    Ok(quote! {
-        #(#doc_lines)*
-        #[allow(clippy::all, clippy::pedantic, unused_parens, unused_variables)]
-        pub fn #name(#(#params),*) {
-            #(let _ = #unused_inputs;)*
-            #(#unpack)*
-            #(#decls)*
-            #(#stmts)*
-            #(#writes)*
-        }
-    })
+    writes
 }
 
 /// The order the statements are written in: every library call (sin, cos,
