@@ -314,32 +314,7 @@ pub fn design_lqr(
     contacts: &[Contact],
     opts: &DesignOptions,
 ) -> Result<WholeBodyLqr, LinearizeError> {
-    let mut positive = vec![("r", opts.r)];
-    match &opts.cost {
-        StateCost::Joint { q_pos, q_vel } => {
-            positive.push(("q_pos", *q_pos));
-            positive.push(("q_vel", *q_vel));
-        }
-        StateCost::Momentum(w) => w.validate()?,
-    }
-    opts.wrench.validate()?;
-    if !opts.wrench.is_zero() && opts.dt.is_none() {
-        return Err(LinearizeError::InvalidArgument(
-            "a contact-wrench cost (q_cop, q_slide) needs a sampling period dt".into(),
-        ));
-    }
-    for (what, w) in positive {
-        if !(w > 0.0 && w.is_finite()) {
-            return Err(LinearizeError::InvalidArgument(format!(
-                "{what} = {w} must be positive and finite"
-            )));
-        }
-    }
-    if opts.method == SampledDesign::Dare && opts.dt.is_none() {
-        return Err(LinearizeError::InvalidArgument(
-            "a discrete (DARE) design needs a sampling period dt".into(),
-        ));
-    }
+    check_options(opts)?;
     let mut data = Data::<f64>::new(model);
     let t0 = Instant::now();
     let feedforward = static_feedforward(model, &mut data, q0, contacts)?;
@@ -365,27 +340,8 @@ pub fn design_lqr(
         ));
     }
     let nu = lin.b.ncols();
-    let q = match &opts.cost {
-        StateCost::Joint { q_pos, q_vel } => {
-            let mut qd = DVector::from_element(2 * nv, *q_vel);
-            qd.rows_mut(0, nv).fill(*q_pos);
-            DMatrix::from_diagonal(&qd)
-        }
-        StateCost::Momentum(w) => momentum_cost(model, q0, w)?.q,
-    };
-    if !opts.r_scale.is_empty()
-        && (opts.r_scale.len() != nu || opts.r_scale.iter().any(|x| !(*x > 0.0 && x.is_finite())))
-    {
-        return Err(LinearizeError::InvalidArgument(format!(
-            "r_scale: {} factors for {nu} torques, each must be finite and > 0",
-            opts.r_scale.len()
-        )));
-    }
-    let mut r = if opts.r_scale.is_empty() {
-        DMatrix::identity(nu, nu) * opts.r
-    } else {
-        DMatrix::from_diagonal(&DVector::from_iterator(nu, opts.r_scale.iter().map(|x| x * opts.r)))
-    };
+    let q = state_cost_matrix(model, q0, &opts.cost)?;
+    let mut r = input_cost_matrix(opts, nu)?;
     let wrench = if opts.wrench.is_zero() {
         None
     } else {
@@ -403,40 +359,15 @@ pub fn design_lqr(
     let q_r = v.transpose() * &q * v;
     let q_r = (&q_r + q_r.transpose()) * 0.5;
     let t5 = Instant::now();
-    let (reduced, sampled) = match opts.dt {
-        Some(dt) => {
-            let s = match &wrench {
-                None => lqr_sampled(&realization.a_r, &realization.b_r, &q_r, &r, dt, opts.method)?,
-                Some(w) => lqr_sampled_cross(
-                    &realization.a_r,
-                    &realization.b_r,
-                    &q_r,
-                    &r,
-                    &(v.transpose() * &w.n),
-                    dt,
-                    opts.method,
-                )?,
-            };
-            (s.continuous.clone(), Some(s))
-        }
-        None => (
-            Some(lqr_continuous(&realization.a_r, &realization.b_r, &q_r, &r)?),
-            None,
-        ),
-    };
+    let (reduced, sampled) = riccati(&realization, &q_r, &r, wrench.as_ref(), opts)?;
     let (k_reduced, riccati_residual) = match (&reduced, &sampled) {
         (Some(c), _) => (c.k.clone(), c.residual_rel),
         (None, Some(s)) => (s.k.clone(), s.residual_rel),
         (None, None) => return Err(LinearizeError::InvalidArgument("design produced no gain".into())),
     };
     let t6 = Instant::now();
-    let cl = match &reduced {
-        Some(c) => c.closed_loop_eigenvalues.clone(),
-        None => eigenvalues("A_r − B_rK_r", &(&realization.a_r - &realization.b_r * &k_reduced))?,
-    };
-    let closed_loop_max_real = cl.iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max);
-    let fastest_pole = cl.iter().map(|l| l.norm()).fold(0.0, f64::max);
-    let slowest_decay = cl.iter().map(|l| l.re.abs()).fold(f64::INFINITY, f64::min);
+    let (closed_loop_max_real, fastest_pole, slowest_decay) =
+        closed_loop_poles(&realization, reduced.as_ref(), &k_reduced)?;
     let k = &k_reduced * v.transpose();
     let (census_unprojected, cond_a_unprojected) = census_and_cond(&lin.a)?;
     let (census_projected, cond_a_projected) = census_and_cond(&proj.a)?;
@@ -485,6 +416,114 @@ pub fn design_lqr(
         constraint_leak,
         timings,
     })
+}
+
+/// The weights positive and finite, and a `dt` where the design needs one.
+fn check_options(opts: &DesignOptions) -> Result<(), LinearizeError> {
+    let mut positive = vec![("r", opts.r)];
+    match &opts.cost {
+        StateCost::Joint { q_pos, q_vel } => {
+            positive.push(("q_pos", *q_pos));
+            positive.push(("q_vel", *q_vel));
+        }
+        StateCost::Momentum(w) => w.validate()?,
+    }
+    opts.wrench.validate()?;
+    if !opts.wrench.is_zero() && opts.dt.is_none() {
+        return Err(LinearizeError::InvalidArgument(
+            "a contact-wrench cost (q_cop, q_slide) needs a sampling period dt".into(),
+        ));
+    }
+    for (what, w) in positive {
+        if !(w > 0.0 && w.is_finite()) {
+            return Err(LinearizeError::InvalidArgument(format!(
+                "{what} = {w} must be positive and finite"
+            )));
+        }
+    }
+    if opts.method == SampledDesign::Dare && opts.dt.is_none() {
+        return Err(LinearizeError::InvalidArgument(
+            "a discrete (DARE) design needs a sampling period dt".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// The state cost `Q` (2NV × 2NV) at `q0`, before the wrench cost.
+fn state_cost_matrix(model: &Model, q0: &[f64], cost: &StateCost) -> Result<DMatrix<f64>, LinearizeError> {
+    let nv = model.nv;
+    Ok(match cost {
+        StateCost::Joint { q_pos, q_vel } => {
+            let mut qd = DVector::from_element(2 * nv, *q_vel);
+            qd.rows_mut(0, nv).fill(*q_pos);
+            DMatrix::from_diagonal(&qd)
+        }
+        StateCost::Momentum(w) => momentum_cost(model, q0, w)?.q,
+    })
+}
+
+/// The input cost `R = r·diag(r_scale)` (NU × NU), before the wrench cost.
+fn input_cost_matrix(opts: &DesignOptions, nu: usize) -> Result<DMatrix<f64>, LinearizeError> {
+    if !opts.r_scale.is_empty()
+        && (opts.r_scale.len() != nu || opts.r_scale.iter().any(|x| !(*x > 0.0 && x.is_finite())))
+    {
+        return Err(LinearizeError::InvalidArgument(format!(
+            "r_scale: {} factors for {nu} torques, each must be finite and > 0",
+            opts.r_scale.len()
+        )));
+    }
+    Ok(if opts.r_scale.is_empty() {
+        DMatrix::identity(nu, nu) * opts.r
+    } else {
+        DMatrix::from_diagonal(&DVector::from_iterator(nu, opts.r_scale.iter().map(|x| x * opts.r)))
+    })
+}
+
+/// The LQR on the realization: the continuous design and the sampled one
+/// (or check) at `dt`, with the wrench cost's cross term `VᵀN` if any.
+fn riccati(
+    realization: &Realization,
+    q_r: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    wrench: Option<&WrenchCost>,
+    opts: &DesignOptions,
+) -> Result<(Option<LqrDesign>, Option<SampledLqr>), LinearizeError> {
+    let v = &realization.basis;
+    Ok(match opts.dt {
+        Some(dt) => {
+            let s = match wrench {
+                None => lqr_sampled(&realization.a_r, &realization.b_r, q_r, r, dt, opts.method)?,
+                Some(w) => lqr_sampled_cross(
+                    &realization.a_r,
+                    &realization.b_r,
+                    q_r,
+                    r,
+                    &(v.transpose() * &w.n),
+                    dt,
+                    opts.method,
+                )?,
+            };
+            (s.continuous.clone(), Some(s))
+        }
+        None => (Some(lqr_continuous(&realization.a_r, &realization.b_r, q_r, r)?), None),
+    })
+}
+
+/// `(max Re λ, max |λ|, min |Re λ|)` of the continuous closed loop
+/// `A_r − B_rK_r`.
+fn closed_loop_poles(
+    realization: &Realization,
+    reduced: Option<&LqrDesign>,
+    k_reduced: &DMatrix<f64>,
+) -> Result<(f64, f64, f64), LinearizeError> {
+    let cl = match reduced {
+        Some(c) => c.closed_loop_eigenvalues.clone(),
+        None => eigenvalues("A_r − B_rK_r", &(&realization.a_r - &realization.b_r * k_reduced))?,
+    };
+    let closed_loop_max_real = cl.iter().map(|l| l.re).fold(f64::NEG_INFINITY, f64::max);
+    let fastest_pole = cl.iter().map(|l| l.norm()).fold(0.0, f64::max);
+    let slowest_decay = cl.iter().map(|l| l.re.abs()).fold(f64::INFINITY, f64::min);
+    Ok((closed_loop_max_real, fastest_pole, slowest_decay))
 }
 
 #[cfg(test)]
