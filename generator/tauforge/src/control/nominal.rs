@@ -230,63 +230,14 @@ pub fn nominal_pose_flat(
     contacts: &[Contact],
     opts: &NominalOptions,
 ) -> Result<FlatPose, NominalError> {
-    for (what, x) in [
-        ("on_ground_tol", opts.on_ground_tol),
-        ("converge_tol", opts.converge_tol),
-        ("max_correction", opts.max_correction),
-        ("max_step", opts.max_step),
-    ] {
-        if !(x > 0.0 && x.is_finite()) {
-            return Err(NominalError::InvalidOption(format!(
-                "{what} = {x} must be positive and finite"
-            )));
-        }
-    }
-    if !(opts.damping >= 0.0 && opts.damping.is_finite()) {
-        return Err(NominalError::InvalidOption(format!(
-            "damping = {} must be non-negative and finite",
-            opts.damping
-        )));
-    }
+    check_options(opts)?;
     let anchor = contacts.first().ok_or(LinearizeError::NoContacts)?.frame();
     let others: Vec<usize> = contacts[1..].iter().map(|c| c.frame()).collect();
     let pose0 = nominal_pose_on_ground(model, joints, anchor, &others)?;
     let mut q = pose0.q;
     let mut data = Data::<f64>::new(model);
-    let eval = |data: &mut Data<f64>, q: &[f64]| {
-        forward_kinematics(model, data, q);
-        let mut r = Vec::new();
-        let mut flat = Vec::new();
-        for c in contacts {
-            let (ri, fi) = residual(model, data, c);
-            r.push(ri);
-            flat.push(fi);
-        }
-        (r, flat)
-    };
-    let check_up = |data: &Data<f64>| -> Result<(), NominalError> {
-        for c in contacts {
-            if let Contact::Flat6D { frame } = *c {
-                let ez = frame_placement(model, data, frame).rot[2][2];
-                if !(ez > 0.0) {
-                    return Err(NominalError::UpsideDown {
-                        frame,
-                        name: model.frames[frame].name.clone(),
-                        ez,
-                    });
-                }
-            }
-        }
-        Ok(())
-    };
-    let worst = |r: &[Vec<f64>]| {
-        r.iter()
-            .skip(1)
-            .flat_map(|x| x.iter())
-            .fold(0.0, |m: f64, v| m.max(v.abs()))
-    };
-    let (mut r, mut flat) = eval(&mut data, &q);
-    check_up(&data)?;
+    let (mut r, mut flat) = residuals(model, &mut data, &q, contacts);
+    check_upright(model, &data, contacts)?;
     if !(worst(&r) > opts.on_ground_tol) {
         return Ok(FlatPose {
             joints: q[7..].to_vec(),
@@ -297,21 +248,8 @@ pub fn nominal_pose_flat(
             iterations: 0,
         });
     }
-    // Unknowns: joints on a non-anchor path, not on the anchor's path.
-    let anchor_path = path(model, anchor);
-    let mut unknowns: Vec<usize> = contacts[1..]
-        .iter()
-        .flat_map(|c| path(model, c.frame()))
-        .filter(|b| !anchor_path.contains(b))
-        .filter(|&b| {
-            let body = &model.bodies[b];
-            body.kind != JointKind::FreeFlyer && body.mimic.is_none()
-        })
-        .collect();
-    unknowns.sort_unstable();
-    unknowns.dedup();
-    let nv = model.nv;
-    let mut jbuf = vec![0.0; 6 * nv];
+    let unknowns = ik_unknowns(model, anchor, contacts);
+    let mut jbuf = vec![0.0; 6 * model.nv];
     let mut iterations = 0;
     let mut current = joints.to_vec();
     while worst(&r) >= opts.converge_tol {
@@ -319,67 +257,15 @@ pub fn nominal_pose_flat(
             return Err(not_converged(contacts, &r, &flat, iterations));
         }
         iterations += 1;
-        // Stacked Jacobian of the non-anchor residuals w.r.t. the unknowns.
-        let rows: usize = r.iter().skip(1).map(|x| x.len()).sum();
-        let mut jac = DMatrix::zeros(rows, unknowns.len());
-        let mut rhs = DVector::zeros(rows);
-        let mut row = 0;
-        for (k, c) in contacts.iter().enumerate().skip(1) {
-            let f = c.frame();
-            frame_jacobian(model, &mut data, &q, f, ReferenceFrame::LocalWorldAligned, &mut jbuf);
-            let e = [flat[k].tilt_xy[0], flat[k].tilt_xy[1], {
-                let m = frame_placement(model, &data, f);
-                m.rot[2][2]
-            }];
-            for (col, &b) in unknowns.iter().enumerate() {
-                let iv = model.bodies[b].idx_v;
-                let w = [jbuf[3 * nv + iv], jbuf[4 * nv + iv], jbuf[5 * nv + iv]];
-                jac[(row, col)] = jbuf[2 * nv + iv];
-                if let Contact::Flat6D { .. } = c {
-                    // d e = ω × e, its x and y components.
-                    jac[(row + 1, col)] = w[1] * e[2] - w[2] * e[1];
-                    jac[(row + 2, col)] = w[2] * e[0] - w[0] * e[2];
-                }
-            }
-            for (i, v) in r[k].iter().enumerate() {
-                rhs[row + i] = -v;
-            }
-            row += r[k].len();
-        }
-        let jjt = &jac * jac.transpose() + DMatrix::identity(rows, rows) * opts.damping;
-        let y = match jjt.clone().cholesky() {
-            Some(ch) => ch.solve(&rhs),
-            None => {
-                // Singular JJᵀ without damping: minimum-norm pseudo-inverse.
-                let svd = jjt.svd(true, true);
-                svd.solve(&rhs, 1e-14)
-                    .map_err(|_| NominalError::InvalidOption("IK normal equations are singular".into()))?
-            }
-        };
-        let mut delta = jac.transpose() * y;
-        let amax = delta.amax();
-        if amax > opts.max_step {
-            delta *= opts.max_step / amax;
-        }
+        let delta = gauss_newton_step(model, &mut data, &q, contacts, &r, &flat, &unknowns, &mut jbuf, opts)?;
         for (col, &b) in unknowns.iter().enumerate() {
             current[model.bodies[b].idx_q - 7] += delta[col];
         }
         q = nominal_pose_on_ground(model, &current, anchor, &[])?.q;
-        (r, flat) = eval(&mut data, &q);
-        for &b in &unknowns {
-            let body = &model.bodies[b];
-            let d = current[body.idx_q - 7] - joints[body.idx_q - 7];
-            if !(d.abs() <= opts.max_correction) {
-                return Err(NominalError::CorrectionTooLarge {
-                    name: body.joint_name.clone(),
-                    q_index: body.idx_q,
-                    delta: d,
-                    bound: opts.max_correction,
-                });
-            }
-        }
+        (r, flat) = residuals(model, &mut data, &q, contacts);
+        check_corrections(model, &unknowns, &current, joints, opts)?;
     }
-    check_up(&data)?;
+    check_upright(model, &data, contacts)?;
     let corrections = unknowns
         .iter()
         .map(|&b| {
@@ -402,6 +288,177 @@ pub fn nominal_pose_flat(
         flatness: flat,
         iterations,
     })
+}
+
+/// The tolerances and step bounds positive and finite, the damping
+/// non-negative and finite.
+fn check_options(opts: &NominalOptions) -> Result<(), NominalError> {
+    for (what, x) in [
+        ("on_ground_tol", opts.on_ground_tol),
+        ("converge_tol", opts.converge_tol),
+        ("max_correction", opts.max_correction),
+        ("max_step", opts.max_step),
+    ] {
+        if !(x > 0.0 && x.is_finite()) {
+            return Err(NominalError::InvalidOption(format!(
+                "{what} = {x} must be positive and finite"
+            )));
+        }
+    }
+    if !(opts.damping >= 0.0 && opts.damping.is_finite()) {
+        return Err(NominalError::InvalidOption(format!(
+            "damping = {} must be non-negative and finite",
+            opts.damping
+        )));
+    }
+    Ok(())
+}
+
+/// The residual rows and flatness of every contact at `q` (runs the
+/// forward kinematics into `data`).
+fn residuals(
+    model: &Model,
+    data: &mut Data<f64>,
+    q: &[f64],
+    contacts: &[Contact],
+) -> (Vec<Vec<f64>>, Vec<ContactFlatness>) {
+    forward_kinematics(model, data, q);
+    let mut r = Vec::new();
+    let mut flat = Vec::new();
+    for c in contacts {
+        let (ri, fi) = residual(model, data, c);
+        r.push(ri);
+        flat.push(fi);
+    }
+    (r, flat)
+}
+
+/// [`NominalError::UpsideDown`] if a flat contact's z axis points down at
+/// the kinematics in `data`.
+fn check_upright(model: &Model, data: &Data<f64>, contacts: &[Contact]) -> Result<(), NominalError> {
+    for c in contacts {
+        if let Contact::Flat6D { frame } = *c {
+            let ez = frame_placement(model, data, frame).rot[2][2];
+            if !(ez > 0.0) {
+                return Err(NominalError::UpsideDown {
+                    frame,
+                    name: model.frames[frame].name.clone(),
+                    ez,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The largest residual component of the non-anchor contacts.
+fn worst(r: &[Vec<f64>]) -> f64 {
+    r.iter()
+        .skip(1)
+        .flat_map(|x| x.iter())
+        .fold(0.0, |m: f64, v| m.max(v.abs()))
+}
+
+/// The bodies whose joints the IK moves: on a non-anchor contact's path,
+/// not on the anchor's, neither the free flyer nor a mimic joint; sorted.
+fn ik_unknowns(model: &Model, anchor: usize, contacts: &[Contact]) -> Vec<usize> {
+    let anchor_path = path(model, anchor);
+    let mut unknowns: Vec<usize> = contacts[1..]
+        .iter()
+        .flat_map(|c| path(model, c.frame()))
+        .filter(|b| !anchor_path.contains(b))
+        .filter(|&b| {
+            let body = &model.bodies[b];
+            body.kind != JointKind::FreeFlyer && body.mimic.is_none()
+        })
+        .collect();
+    unknowns.sort_unstable();
+    unknowns.dedup();
+    unknowns
+}
+
+/// One damped Gauss–Newton step `δ = Jᵀ(JJᵀ + λ²I)⁻¹(−r)` of the unknowns
+/// at `q` (residuals `r`, flatness `flat`), scaled down as a whole to
+/// [`NominalOptions::max_step`].
+fn gauss_newton_step(
+    model: &Model,
+    data: &mut Data<f64>,
+    q: &[f64],
+    contacts: &[Contact],
+    r: &[Vec<f64>],
+    flat: &[ContactFlatness],
+    unknowns: &[usize],
+    jbuf: &mut [f64],
+    opts: &NominalOptions,
+) -> Result<DVector<f64>, NominalError> {
+    let nv = model.nv;
+    // Stacked Jacobian of the non-anchor residuals w.r.t. the unknowns.
+    let rows: usize = r.iter().skip(1).map(|x| x.len()).sum();
+    let mut jac = DMatrix::zeros(rows, unknowns.len());
+    let mut rhs = DVector::zeros(rows);
+    let mut row = 0;
+    for (k, c) in contacts.iter().enumerate().skip(1) {
+        let f = c.frame();
+        frame_jacobian(model, data, q, f, ReferenceFrame::LocalWorldAligned, jbuf);
+        let e = [flat[k].tilt_xy[0], flat[k].tilt_xy[1], {
+            let m = frame_placement(model, data, f);
+            m.rot[2][2]
+        }];
+        for (col, &b) in unknowns.iter().enumerate() {
+            let iv = model.bodies[b].idx_v;
+            let w = [jbuf[3 * nv + iv], jbuf[4 * nv + iv], jbuf[5 * nv + iv]];
+            jac[(row, col)] = jbuf[2 * nv + iv];
+            if let Contact::Flat6D { .. } = c {
+                // d e = ω × e, its x and y components.
+                jac[(row + 1, col)] = w[1] * e[2] - w[2] * e[1];
+                jac[(row + 2, col)] = w[2] * e[0] - w[0] * e[2];
+            }
+        }
+        for (i, v) in r[k].iter().enumerate() {
+            rhs[row + i] = -v;
+        }
+        row += r[k].len();
+    }
+    let jjt = &jac * jac.transpose() + DMatrix::identity(rows, rows) * opts.damping;
+    let y = match jjt.clone().cholesky() {
+        Some(ch) => ch.solve(&rhs),
+        None => {
+            // Singular JJᵀ without damping: minimum-norm pseudo-inverse.
+            let svd = jjt.svd(true, true);
+            svd.solve(&rhs, 1e-14)
+                .map_err(|_| NominalError::InvalidOption("IK normal equations are singular".into()))?
+        }
+    };
+    let mut delta = jac.transpose() * y;
+    let amax = delta.amax();
+    if amax > opts.max_step {
+        delta *= opts.max_step / amax;
+    }
+    Ok(delta)
+}
+
+/// [`NominalError::CorrectionTooLarge`] if an unknown has moved more than
+/// [`NominalOptions::max_correction`] from its given angle.
+fn check_corrections(
+    model: &Model,
+    unknowns: &[usize],
+    current: &[f64],
+    joints: &[f64],
+    opts: &NominalOptions,
+) -> Result<(), NominalError> {
+    for &b in unknowns {
+        let body = &model.bodies[b];
+        let d = current[body.idx_q - 7] - joints[body.idx_q - 7];
+        if !(d.abs() <= opts.max_correction) {
+            return Err(NominalError::CorrectionTooLarge {
+                name: body.joint_name.clone(),
+                q_index: body.idx_q,
+                delta: d,
+                bound: opts.max_correction,
+            });
+        }
+    }
+    Ok(())
 }
 
 fn not_converged(contacts: &[Contact], r: &[Vec<f64>], flat: &[ContactFlatness], iterations: usize) -> NominalError {
