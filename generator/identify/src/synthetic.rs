@@ -264,160 +264,256 @@ pub fn held_feet_trajectory(
         )));
     }
     let contacts = soles(model)?;
-    let leg = |side: &str, j: &str| joint_q(model, &format!("{side}_{j}"));
-    let (lhp, lkn, lap, lhr, lar) = (
-        leg("l", "hip_pitch")?,
-        leg("l", "knee_pitch")?,
-        leg("l", "ankle_pitch")?,
-        leg("l", "hip_roll")?,
-        leg("l", "ankle_roll")?,
-    );
-    let right: Vec<usize> = [
-        "hip_yaw",
-        "hip_roll",
-        "hip_pitch",
-        "knee_pitch",
-        "ankle_pitch",
-        "ankle_roll",
-    ]
-    .iter()
-    .map(|j| leg("r", j))
-    .collect::<Result<_, _>>()?;
-    let right_v: Vec<usize> = right
+    let legs = Legs::of(model)?;
+    let flat = initial_pose(model, &contacts)?;
+    let mut data = Data::<f64>::new(model);
+    forward_kinematics(model, &mut data, &flat.q);
+    let (fl, fr) = (contacts[0].frame(), contacts[1].frame());
+    let t_l = frame_placement(model, &data, fl);
+    let t_r = frame_placement(model, &data, fr);
+    let motion = Motion::draw(model, exc, &legs);
+    let sub = exc.substeps.max(1);
+    let h = exc.dt / sub as f64;
+    let n = (exc.duration / h).round() as usize + 1;
+    let mut qs: Vec<Vec<f64>> = Vec::with_capacity(n);
+    let mut q = flat.q.clone();
+    let mut jbuf = vec![0.0; 6 * model.nv];
+    for k in 0..n {
+        let t = k as f64 * h;
+        motion.set_joints(exc, &legs, &flat.q, t, &mut q);
+        place_base_on_left_sole(model, &mut data, fl, &t_l, &mut q);
+        solve_right_leg(model, &mut data, fr, &t_r, &legs, t, &mut jbuf, &mut q)?;
+        check_limits(model, &q, t)?;
+        qs.push(q.clone());
+    }
+    Ok(central_differences(model, &qs, sub, h))
+}
+
+/// The leg joints [`held_feet_trajectory`] drives or solves for.
+struct Legs {
+    // `q` indices of the left hip pitch, knee pitch, ankle pitch, hip roll
+    // and ankle roll (the squat, lean and sway).
+    lhp: usize,
+    lkn: usize,
+    lap: usize,
+    lhr: usize,
+    lar: usize,
+    // `q` and `v` indices of the right leg, hip yaw to ankle roll (the
+    // inverse kinematics' unknowns).
+    right: Vec<usize>,
+    right_v: Vec<usize>,
+    /// `q` indices of the left leg, hip yaw to ankle roll.
+    left: Vec<usize>,
+}
+
+impl Legs {
+    fn of(model: &Model) -> Result<Self, IdentifyError> {
+        let leg = |side: &str, j: &str| joint_q(model, &format!("{side}_{j}"));
+        let (lhp, lkn, lap, lhr, lar) = (
+            leg("l", "hip_pitch")?,
+            leg("l", "knee_pitch")?,
+            leg("l", "ankle_pitch")?,
+            leg("l", "hip_roll")?,
+            leg("l", "ankle_roll")?,
+        );
+        let right: Vec<usize> = [
+            "hip_yaw",
+            "hip_roll",
+            "hip_pitch",
+            "knee_pitch",
+            "ankle_pitch",
+            "ankle_roll",
+        ]
         .iter()
-        .map(|&iq| joint_body(model, iq).map(|b| b.idx_v).unwrap_or(0))
-        .collect();
-    let left: Vec<usize> = [
-        "hip_yaw",
-        "hip_roll",
-        "hip_pitch",
-        "knee_pitch",
-        "ankle_pitch",
-        "ankle_roll",
-    ]
-    .iter()
-    .map(|j| leg("l", j))
-    .collect::<Result<_, _>>()?;
-    // Initial pose: knees bent, both soles flat.
+        .map(|j| leg("r", j))
+        .collect::<Result<_, _>>()?;
+        let right_v: Vec<usize> = right
+            .iter()
+            .map(|&iq| joint_body(model, iq).map(|b| b.idx_v).unwrap_or(0))
+            .collect();
+        let left: Vec<usize> = [
+            "hip_yaw",
+            "hip_roll",
+            "hip_pitch",
+            "knee_pitch",
+            "ankle_pitch",
+            "ankle_roll",
+        ]
+        .iter()
+        .map(|j| leg("l", j))
+        .collect::<Result<_, _>>()?;
+        Ok(Legs {
+            lhp,
+            lkn,
+            lap,
+            lhr,
+            lar,
+            right,
+            right_v,
+            left,
+        })
+    }
+}
+
+/// The initial pose: knees bent, both soles flat.
+fn initial_pose(model: &Model, contacts: &[Contact]) -> Result<tauforge::control::nominal::FlatPose, IdentifyError> {
+    let leg = |side: &str, j: &str| joint_q(model, &format!("{side}_{j}"));
     let mut joints0 = vec![0.0; model.nq - 7];
     for side in ["l", "r"] {
         joints0[leg(side, "hip_pitch")? - 7] = -0.12;
         joints0[leg(side, "knee_pitch")? - 7] = 0.24;
         joints0[leg(side, "ankle_pitch")? - 7] = -0.12;
     }
-    let flat = nominal_pose_flat(model, &joints0, &contacts, &NominalOptions::default())
-        .map_err(|e| IdentifyError::Synthetic(format!("initial pose: {e}")))?;
-    let mut data = Data::<f64>::new(model);
-    forward_kinematics(model, &mut data, &flat.q);
-    let (fl, fr) = (contacts[0].frame(), contacts[1].frame());
-    let t_l = frame_placement(model, &data, fl);
-    let t_r = frame_placement(model, &data, fr);
-    // Upper-body joints: every movable joint not on a leg.
-    let mut g = SplitMix::new(exc.seed);
-    struct Wave {
-        iq: usize,
-        center: f64,
-        amp: f64,
-        freq: [f64; 2],
-        phase: [f64; 2],
-    }
-    let mut waves = Vec::new();
-    for b in &model.bodies {
-        if b.kind == JointKind::FreeFlyer || b.mimic.is_some() || left.contains(&b.idx_q) || right.contains(&b.idx_q) {
-            continue;
+    nominal_pose_flat(model, &joints0, contacts, &NominalOptions::default())
+        .map_err(|e| IdentifyError::Synthetic(format!("initial pose: {e}")))
+}
+
+/// One upper-body joint's motion: `center + amp·(sin(2πf₀t + φ₀) + sin(2πf₁t + φ₁))`.
+struct Wave {
+    iq: usize,
+    center: f64,
+    amp: f64,
+    freq: [f64; 2],
+    phase: [f64; 2],
+}
+
+/// The seeded frequencies and phases of a trial.
+struct Motion {
+    /// Upper-body joints: every movable joint not on a leg.
+    waves: Vec<Wave>,
+    /// Frequencies of the squat, sway and lean.
+    fs: [f64; 3],
+    /// Phases of the sway and lean.
+    ph: [f64; 2],
+}
+
+impl Motion {
+    fn draw(model: &Model, exc: &Excitation, legs: &Legs) -> Self {
+        let mut g = SplitMix::new(exc.seed);
+        let mut waves = Vec::new();
+        for b in &model.bodies {
+            if b.kind == JointKind::FreeFlyer
+                || b.mimic.is_some()
+                || legs.left.contains(&b.idx_q)
+                || legs.right.contains(&b.idx_q)
+            {
+                continue;
+            }
+            let arm =
+                b.joint_name.contains("shoulder") || b.joint_name.contains("elbow") || b.joint_name.contains("wrist");
+            let mut amp = if arm { exc.arms } else { 0.3 * exc.arms };
+            let (lo, hi) = (b.limits.lower.unwrap_or(-3.0), b.limits.upper.unwrap_or(3.0));
+            amp = amp.min(0.5 * (hi - lo) - 0.1).max(0.0);
+            let center = 0.0f64.clamp(lo + amp + 0.05, (hi - amp - 0.05).max(lo + amp + 0.05));
+            waves.push(Wave {
+                iq: b.idx_q,
+                center,
+                amp: amp / 2.0,
+                freq: [g.uniform(0.1, 0.4), g.uniform(0.2, 0.6)],
+                phase: [g.uniform(0.0, 6.3), g.uniform(0.0, 6.3)],
+            });
         }
-        let arm = b.joint_name.contains("shoulder") || b.joint_name.contains("elbow") || b.joint_name.contains("wrist");
-        let mut amp = if arm { exc.arms } else { 0.3 * exc.arms };
-        let (lo, hi) = (b.limits.lower.unwrap_or(-3.0), b.limits.upper.unwrap_or(3.0));
-        amp = amp.min(0.5 * (hi - lo) - 0.1).max(0.0);
-        let center = 0.0f64.clamp(lo + amp + 0.05, (hi - amp - 0.05).max(lo + amp + 0.05));
-        waves.push(Wave {
-            iq: b.idx_q,
-            center,
-            amp: amp / 2.0,
-            freq: [g.uniform(0.1, 0.4), g.uniform(0.2, 0.6)],
-            phase: [g.uniform(0.0, 6.3), g.uniform(0.0, 6.3)],
-        });
+        let fs = [g.uniform(0.15, 0.35), g.uniform(0.2, 0.45), g.uniform(0.25, 0.5)];
+        let ph = [g.uniform(0.0, 6.3), g.uniform(0.0, 6.3)];
+        Motion { waves, fs, ph }
     }
-    let fs = [g.uniform(0.15, 0.35), g.uniform(0.2, 0.45), g.uniform(0.25, 0.5)];
-    let ph = [g.uniform(0.0, 6.3), g.uniform(0.0, 6.3)];
-    let sub = exc.substeps.max(1);
-    let h = exc.dt / sub as f64;
-    let n = (exc.duration / h).round() as usize + 1;
-    let two_pi = 2.0 * std::f64::consts::PI;
-    let mut qs: Vec<Vec<f64>> = Vec::with_capacity(n);
-    let mut q = flat.q.clone();
-    let mut jbuf = vec![0.0; 6 * model.nv];
-    for k in 0..n {
-        let t = k as f64 * h;
+
+    /// The driven joints of `q` at time `t`, about the initial pose `q0`.
+    fn set_joints(&self, exc: &Excitation, legs: &Legs, q0: &[f64], t: f64, q: &mut [f64]) {
+        let (fs, ph) = (&self.fs, &self.ph);
+        let two_pi = 2.0 * std::f64::consts::PI;
         let sq = exc.squat * 0.5 * (1.0 - (two_pi * fs[0] * t).cos());
         let sw = exc.sway * (two_pi * fs[1] * t + ph[0]).sin();
         let le = exc.lean * (two_pi * fs[2] * t + ph[1]).sin();
-        q[lkn] = flat.q[lkn] + sq;
+        q[legs.lkn] = q0[legs.lkn] + sq;
         // Squat with the pelvis above the ankles: hip and ankle take half.
-        q[lhp] = flat.q[lhp] - 0.5 * sq + le;
-        q[lap] = flat.q[lap] - 0.5 * sq - le;
-        q[lhr] = flat.q[lhr] + sw;
-        q[lar] = flat.q[lar] - sw;
-        for w in &waves {
+        q[legs.lhp] = q0[legs.lhp] - 0.5 * sq + le;
+        q[legs.lap] = q0[legs.lap] - 0.5 * sq - le;
+        q[legs.lhr] = q0[legs.lhr] + sw;
+        q[legs.lar] = q0[legs.lar] - sw;
+        for w in &self.waves {
             q[w.iq] = w.center
                 + w.amp * ((two_pi * w.freq[0] * t + w.phase[0]).sin() + (two_pi * w.freq[1] * t + w.phase[1]).sin());
         }
-        // Base from the left sole: T_base = T_L · (base_T_L)⁻¹.
-        let mut qb = q.clone();
-        qb[0..7].copy_from_slice(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
-        forward_kinematics(model, &mut data, &qb);
-        let b_t_l = frame_placement(model, &data, fl);
-        let t_base = t_l.compose(&b_t_l.inv_compose(&Se3::identity()));
-        let quat = tauforge::engine::configuration::rot_to_quat(&t_base.rot);
-        q[0..3].copy_from_slice(&t_base.trans);
-        q[3..7].copy_from_slice(&quat);
-        // Right leg: Newton on log(T_cur⁻¹ T_R) with the LOCAL Jacobian.
-        let mut converged = false;
-        for _ in 0..30 {
-            forward_kinematics(model, &mut data, &q);
-            let cur = frame_placement(model, &data, fr);
-            let dr = mul_mtm(&cur.rot, &t_r.rot);
-            let dp = mul_mtv(&cur.rot, &sub3(&t_r.trans, &cur.trans));
-            let (ev, ew) = log_se3(&dr, &dp);
-            let e = DVector::from_column_slice(&[ev[0], ev[1], ev[2], ew[0], ew[1], ew[2]]);
-            if e.amax() < 1e-12 {
-                converged = true;
-                break;
-            }
-            frame_jacobian(model, &mut data, &q, fr, ReferenceFrame::Local, &mut jbuf);
-            let full = DMatrix::from_row_slice(6, model.nv, &jbuf);
-            let jr = DMatrix::from_columns(
-                &right_v
-                    .iter()
-                    .map(|&c| full.column(c).clone_owned())
-                    .collect::<Vec<_>>(),
-            );
-            let step = jr
-                .lu()
-                .solve(&e)
-                .ok_or_else(|| IdentifyError::Synthetic(format!("right leg singular at t = {t}")))?;
-            for (i, &iq) in right.iter().enumerate() {
-                q[iq] += step[i];
-            }
-        }
-        if !converged {
-            return Err(IdentifyError::Synthetic(format!(
-                "right-leg IK did not converge at t = {t}"
-            )));
-        }
-        for b in &model.bodies {
-            if let (Some(lo), Some(hi)) = (b.limits.lower, b.limits.upper) {
-                if b.kind != JointKind::FreeFlyer && !(q[b.idx_q] >= lo - 1e-9 && q[b.idx_q] <= hi + 1e-9) {
-                    return Err(IdentifyError::Synthetic(format!(
-                        "joint {} at {} outside [{lo}, {hi}] at t = {t}",
-                        b.joint_name, q[b.idx_q]
-                    )));
-                }
-            }
-        }
-        qs.push(q.clone());
     }
+}
+
+/// The base of `q` from the left sole's fixed pose `t_l`:
+/// `T_base = T_L · (base_T_L)⁻¹`.
+fn place_base_on_left_sole(model: &Model, data: &mut Data<f64>, fl: usize, t_l: &Se3<f64>, q: &mut [f64]) {
+    let mut qb = q.to_vec();
+    qb[0..7].copy_from_slice(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
+    forward_kinematics(model, data, &qb);
+    let b_t_l = frame_placement(model, data, fl);
+    let t_base = t_l.compose(&b_t_l.inv_compose(&Se3::identity()));
+    let quat = tauforge::engine::configuration::rot_to_quat(&t_base.rot);
+    q[0..3].copy_from_slice(&t_base.trans);
+    q[3..7].copy_from_slice(&quat);
+}
+
+/// The right leg of `q` to the right sole's fixed pose `t_r`: Newton on
+/// `log(T_cur⁻¹ T_R)` with the LOCAL Jacobian.
+fn solve_right_leg(
+    model: &Model,
+    data: &mut Data<f64>,
+    fr: usize,
+    t_r: &Se3<f64>,
+    legs: &Legs,
+    t: f64,
+    jbuf: &mut [f64],
+    q: &mut [f64],
+) -> Result<(), IdentifyError> {
+    for _ in 0..30 {
+        forward_kinematics(model, data, q);
+        let cur = frame_placement(model, data, fr);
+        let dr = mul_mtm(&cur.rot, &t_r.rot);
+        let dp = mul_mtv(&cur.rot, &sub3(&t_r.trans, &cur.trans));
+        let (ev, ew) = log_se3(&dr, &dp);
+        let e = DVector::from_column_slice(&[ev[0], ev[1], ev[2], ew[0], ew[1], ew[2]]);
+        if e.amax() < 1e-12 {
+            return Ok(());
+        }
+        frame_jacobian(model, data, q, fr, ReferenceFrame::Local, jbuf);
+        let full = DMatrix::from_row_slice(6, model.nv, jbuf);
+        let jr = DMatrix::from_columns(
+            &legs
+                .right_v
+                .iter()
+                .map(|&c| full.column(c).clone_owned())
+                .collect::<Vec<_>>(),
+        );
+        let step = jr
+            .lu()
+            .solve(&e)
+            .ok_or_else(|| IdentifyError::Synthetic(format!("right leg singular at t = {t}")))?;
+        for (i, &iq) in legs.right.iter().enumerate() {
+            q[iq] += step[i];
+        }
+    }
+    Err(IdentifyError::Synthetic(format!(
+        "right-leg IK did not converge at t = {t}"
+    )))
+}
+
+/// Every joint of `q` within its URDF limits (1e-9 slack).
+fn check_limits(model: &Model, q: &[f64], t: f64) -> Result<(), IdentifyError> {
+    for b in &model.bodies {
+        if let (Some(lo), Some(hi)) = (b.limits.lower, b.limits.upper) {
+            if b.kind != JointKind::FreeFlyer && !(q[b.idx_q] >= lo - 1e-9 && q[b.idx_q] <= hi + 1e-9) {
+                return Err(IdentifyError::Synthetic(format!(
+                    "joint {} at {} outside [{lo}, {hi}] at t = {t}",
+                    b.joint_name, q[b.idx_q]
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `(q, v, θ̈)` every `sub` samples of `qs` (step `h`), from central
+/// differences on the configuration manifold.
+fn central_differences(model: &Model, qs: &[Vec<f64>], sub: usize, h: f64) -> Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+    let n = qs.len();
     let mut out = Vec::with_capacity(n / sub);
     for k in (sub..n - 1).step_by(sub) {
         let dp = difference(model, &qs[k], &qs[k + 1]);
@@ -426,7 +522,7 @@ pub fn held_feet_trajectory(
         let a: Vec<f64> = (0..model.nv).map(|i| (dp[i] + dm[i]) / (h * h)).collect();
         out.push((qs[k].clone(), v, a));
     }
-    Ok(out)
+    out
 }
 
 /// Length scale `ρ` (m) of the wrench distribution of [`contact_split`].
