@@ -25,6 +25,7 @@
 //! per-link table.
 
 use super::RobotArgs;
+use nalgebra::DVector;
 use std::fmt::Write as _;
 use std::path::Path;
 use tauforge::model::urdf::load;
@@ -33,7 +34,7 @@ use tauforge_identify::calibration::{calibrate, samples_from_log, Calibration, C
 use tauforge_identify::estimate::{bounded, results_table, rms_error, Bounds, Factored, Symmetry};
 use tauforge_identify::log::Log;
 use tauforge_identify::log::{read_log, to_samples};
-use tauforge_identify::partial::stack;
+use tauforge_identify::partial::{stack, ForceSplit, Projected};
 use tauforge_identify::regressor::{com_of, parameters, with_parameters, ParamLayout};
 use tauforge_identify::urdf_write::{write_inertials, write_joint_offsets};
 
@@ -55,6 +56,10 @@ pub struct IdentifyOptions {
 /// Maximum condition number of the calibration's Gauss–Newton steps.
 pub const CALIBRATION_MAX_COND: f64 = 1e3;
 
+/// What [`calibrate_log`] found: the problem, its solution and the number
+/// of poses, or why there is no calibration.
+type CalibrationResult = Result<(CalibrationProblem, Calibration, usize), String>;
+
 /// The calibration of `log` (module doc), or why there is none; the
 /// estimated offsets are added to the logged joint angles.
 fn calibrate_log(
@@ -62,7 +67,7 @@ fn calibrate_log(
     log: &mut Log,
     source: &str,
     imu_frame: &str,
-) -> Result<Result<(CalibrationProblem, Calibration, usize), String>, Box<dyn std::error::Error>> {
+) -> Result<CalibrationResult, Box<dyn std::error::Error>> {
     if cad.frame_id(imu_frame).is_none() {
         return Ok(Err(format!("model has no IMU frame {imu_frame}")));
     }
@@ -107,6 +112,29 @@ pub fn run(
     } else {
         Err("--no-calibrate".to_string())
     };
+    let offsets = named_offsets(&cad, &calibration);
+    let fit = fit(&cad, &log, &source, opts)?;
+    let identified = with_parameters(&cad, &fit.layout, &fit.phi)?;
+    let urdf_name = robot.urdf.display().to_string();
+    let written = write_inertials(&text, &urdf_name, &cad, &identified, false)?;
+    let written = write_joint_offsets(&written, &urdf_name, &cad, &offsets)?;
+    std::fs::write(out, written).map_err(|e| format!("{}: {e}", out.display()))?;
+    let md = report_markdown(&cad, &identified, &source, opts, &calibration, &offsets, &fit)?;
+    if let Some(r) = report {
+        std::fs::write(r, &md).map_err(|e| format!("{}: {e}", r.display()))?;
+    }
+    println!(
+        "identified {}: total mass {:.3} kg (CAD {:.3} kg), wrote {}",
+        cad.name,
+        identified.total_mass(),
+        cad.total_mass(),
+        out.display()
+    );
+    Ok(())
+}
+
+/// The calibrated offsets by joint name (none without a calibration).
+fn named_offsets(cad: &Model, calibration: &CalibrationResult) -> Vec<(String, f64)> {
     let joint_name = |iq: usize| {
         cad.bodies
             .iter()
@@ -114,7 +142,7 @@ pub fn run(
             .map(|b| b.joint_name.clone())
             .unwrap_or_default()
     };
-    let offsets: Vec<(String, f64)> = match &calibration {
+    match calibration {
         Ok((p, c, _)) => p
             .unknowns
             .iter()
@@ -122,24 +150,42 @@ pub fn run(
             .map(|(&iq, &d)| (joint_name(iq), d))
             .collect(),
         Err(_) => Vec::new(),
-    };
-    let (samples, split) = to_samples(&cad, &log, opts.half_window, &source)?;
-    let layout = ParamLayout::new(&cad, false);
+    }
+}
+
+/// The estimate and what the report shows of it.
+struct Fit {
+    layout: ParamLayout,
+    split: ForceSplit,
+    /// Samples used, of them identifying, cross-validating.
+    samples: (usize, usize, usize),
+    train: Projected,
+    val: Option<Projected>,
+    prior: DVector<f64>,
+    bounds: Bounds,
+    sym: Symmetry,
+    phi: DVector<f64>,
+}
+
+/// The bounded gradient estimate from the (calibrated) log (module doc).
+fn fit(cad: &Model, log: &Log, source: &str, opts: &IdentifyOptions) -> Result<Fit, Box<dyn std::error::Error>> {
+    let (samples, split) = to_samples(cad, log, opts.half_window, source)?;
+    let layout = ParamLayout::new(cad, false);
     let n = samples.len();
     let (train_s, val_s) = if n >= 30 {
         samples.split_at(2 * n / 3)
     } else {
         (&samples[..], &samples[..0])
     };
-    let train = stack(&cad, &layout, &split, train_s)?;
+    let train = stack(cad, &layout, &split, train_s)?;
     let val = if val_s.is_empty() {
         None
     } else {
-        Some(stack(&cad, &layout, &split, val_s)?)
+        Some(stack(cad, &layout, &split, val_s)?)
     };
-    let prior = parameters(&cad, &layout);
-    let bounds = Bounds::from_prior(&cad, &layout, 1e-3, 3.0, 0.5);
-    let sym = Symmetry::new(&cad, &layout);
+    let prior = parameters(cad, &layout);
+    let bounds = Bounds::from_prior(cad, &layout, 1e-3, 3.0, 0.5);
+    let sym = Symmetry::new(cad, &layout);
     let phi = if opts.symmetric {
         let f = Factored::new(&(&train.a * &sym.t), &train.b)?;
         let psi = bounded(&f, &sym.bounds(&bounds), opts.max_cond, &sym.reduce(&prior))?.phi;
@@ -148,20 +194,48 @@ pub fn run(
         let f = Factored::new(&train.a, &train.b)?;
         bounded(&f, &bounds, opts.max_cond, &prior)?.phi
     };
-    let identified = with_parameters(&cad, &layout, &phi)?;
-    let urdf_name = robot.urdf.display().to_string();
-    let written = write_inertials(&text, &urdf_name, &cad, &identified, false)?;
-    let written = write_joint_offsets(&written, &urdf_name, &cad, &offsets)?;
-    std::fs::write(out, written).map_err(|e| format!("{}: {e}", out.display()))?;
+    Ok(Fit {
+        layout,
+        split,
+        samples: (n, train_s.len(), val_s.len()),
+        train,
+        val,
+        prior,
+        bounds,
+        sym,
+        phi,
+    })
+}
+
+/// The report: the summary, the calibration, the results table and the
+/// per-link table.
+fn report_markdown(
+    cad: &Model,
+    identified: &Model,
+    source: &str,
+    opts: &IdentifyOptions,
+    calibration: &CalibrationResult,
+    offsets: &[(String, f64)],
+    fit: &Fit,
+) -> Result<String, Box<dyn std::error::Error>> {
+    let Fit {
+        layout,
+        split,
+        train,
+        val,
+        prior,
+        bounds,
+        sym,
+        phi,
+        ..
+    } = fit;
+    let (n, n_train, n_val) = fit.samples;
     let mut md = String::new();
     writeln!(md, "# Identification of {}\n", cad.name)?;
     writeln!(
         md,
         "- log: {} ({} samples used, {} identification, {} cross-validation)",
-        source,
-        n,
-        train_s.len(),
-        val_s.len()
+        source, n, n_train, n_val
     )?;
     writeln!(
         md,
@@ -185,18 +259,34 @@ pub fn run(
     writeln!(
         md,
         "- force error (RMS, N and N·m): identification {:.4e}",
-        rms_error(&train, &phi)
+        rms_error(train, phi)
     )?;
-    if let Some(v) = &val {
+    if let Some(v) = val {
         writeln!(
             md,
             "  cross-validation {:.4e} (CAD model: {:.4e})",
-            rms_error(v, &phi),
-            rms_error(v, &prior)
+            rms_error(v, phi),
+            rms_error(v, prior)
         )?;
     }
+    calibration_section(&mut md, calibration, offsets)?;
+    writeln!(md, "\n## Results table\n")?;
+    let vals: Vec<_> = val.iter().collect();
+    let table = results_table(layout, train, &vals, prior, bounds, sym, &[1e6, 1e3, 1e2])?;
+    md.push_str(&table.markdown());
+    links_table(&mut md, cad, layout, prior, phi)?;
+    Ok(md)
+}
+
+/// The report's calibration section: offsets, cost before and after,
+/// identifiability.
+fn calibration_section(
+    md: &mut String,
+    calibration: &CalibrationResult,
+    offsets: &[(String, f64)],
+) -> std::fmt::Result {
     writeln!(md, "\n## Kinematic calibration\n")?;
-    match &calibration {
+    match calibration {
         Ok((_, c, n)) => {
             writeln!(
                 md,
@@ -222,14 +312,22 @@ pub fn run(
         }
         Err(why) => writeln!(md, "- not calibrated: {why}")?,
     }
-    writeln!(md, "\n## Results table\n")?;
-    let vals: Vec<_> = val.iter().collect();
-    let table = results_table(&layout, &train, &vals, &prior, &bounds, &sym, &[1e6, 1e3, 1e2])?;
-    md.push_str(&table.markdown());
+    Ok(())
+}
+
+/// The report's per-link table: CAD and identified masses and centres of
+/// mass.
+fn links_table(
+    md: &mut String,
+    cad: &Model,
+    layout: &ParamLayout,
+    prior: &DVector<f64>,
+    phi: &DVector<f64>,
+) -> std::fmt::Result {
     writeln!(md, "\n## Links\n\n| link | CAD mass (kg) | identified (kg) | CAD CoM (m) | identified CoM (m) |\n|---|---|---|---|---|")?;
     for (b, body) in cad.bodies.iter().enumerate() {
-        let c0 = com_of(&layout, &prior, b);
-        let c1 = com_of(&layout, &phi, b);
+        let c0 = com_of(layout, prior, b);
+        let c1 = com_of(layout, phi, b);
         let f = |c: Option<[f64; 3]>| {
             c.map(|c| format!("{:.4} {:.4} {:.4}", c[0], c[1], c[2]))
                 .unwrap_or("–".into())
@@ -244,16 +342,6 @@ pub fn run(
             f(c1)
         )?;
     }
-    if let Some(r) = report {
-        std::fs::write(r, &md).map_err(|e| format!("{}: {e}", r.display()))?;
-    }
-    println!(
-        "identified {}: total mass {:.3} kg (CAD {:.3} kg), wrote {}",
-        cad.name,
-        identified.total_mass(),
-        cad.total_mass(),
-        out.display()
-    );
     Ok(())
 }
 
