@@ -13,15 +13,17 @@ use super::simulate::design;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 use std::path::Path;
-use tauforge::config::Config;
+use tauforge::config::{Config, Controller};
+use tauforge::control::schedule::ScheduleEntry;
+use tauforge::model::Model;
 use tauforge_sim::benchmark::{markdown, run as run_table, Row};
-use tauforge_sim::contact_switch::{self, ContactSwitch};
+use tauforge_sim::contact_switch::{self, ContactSwitch, ContactSwitchReport};
 use tauforge_sim::controllers::{names, policy, SimPolicy};
-use tauforge_sim::integrator::{Sim, SimOptions};
+use tauforge_sim::integrator::{Foot, Sim, SimOptions};
 use tauforge_sim::plots::{line_plot, stack, strip, write_png, PALETTE};
-use tauforge_sim::pose_change::{self, PoseChange};
+use tauforge_sim::pose_change::{self, PoseChange, PoseChangeReport};
 use tauforge_sim::scenario::{feet_of, Bench, Scenario, SCENARIOS};
-use tauforge_sim::squat::{self, Squat, SquatGains, SQUAT_AMPLITUDE, SQUAT_FREQUENCIES};
+use tauforge_sim::squat::{self, Squat, SquatGains, SquatReport, SQUAT_AMPLITUDE, SQUAT_FREQUENCIES};
 
 /// The shallower squat amplitude (m): inside humanoid38's ankle-pitch
 /// limit with an upright torso.
@@ -37,6 +39,49 @@ fn fmt_fall(f: &Option<(f64, String)>) -> String {
     }
 }
 
+/// One squat run: amplitude, frequency, gains, and its report or why there
+/// is none.
+type SquatRun = (f64, f64, SquatGains, Result<SquatReport, String>);
+
+/// What runs: the push scenarios and the bisection's resolution (N), the
+/// squat amplitudes, frequencies and gain variants; `--quick` keeps few.
+struct Plan {
+    scen: Vec<&'static Scenario>,
+    tol: f64,
+    amps: Vec<f64>,
+    freqs: Vec<f64>,
+    variants: Vec<SquatGains>,
+}
+
+impl Plan {
+    fn new(quick: bool) -> Self {
+        let scen: Vec<&Scenario> = if quick {
+            SCENARIOS.iter().filter(|s| s.name == "push-back").collect()
+        } else {
+            SCENARIOS.iter().collect()
+        };
+        let tol = if quick { 10.0 } else { 1.0 };
+        let amps: Vec<f64> = if quick {
+            vec![SQUAT_AMPLITUDE]
+        } else {
+            vec![SQUAT_AMPLITUDE, SQUAT_SHALLOW]
+        };
+        let freqs: Vec<f64> = if quick { vec![1.0] } else { SQUAT_FREQUENCIES.to_vec() };
+        let variants: Vec<SquatGains> = if quick {
+            vec![SquatGains::FixedInverseDynamics]
+        } else {
+            SquatGains::ALL.to_vec()
+        };
+        Plan {
+            scen,
+            tol,
+            amps,
+            freqs,
+            variants,
+        }
+    }
+}
+
 /// Runs `benchmark`.
 pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::error::Error>> {
     let cfg = Config::from_toml_file(config)?;
@@ -45,99 +90,35 @@ pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::er
     let cm = design(&cfg, &model, true, config)?;
     let entry = c.schedule.entries.first().ok_or("empty gain table")?;
     let feet = feet_of(&c, entry.set)?;
-    let mut ctrls: Vec<(String, SimPolicy)> = Vec::new();
-    for n in names(&c) {
-        ctrls.push((n.clone(), policy(&model, &c, &n, &entry.pose)?));
-        if n == "lqr" {
-            ctrls.push(("lqr-momentum".into(), policy(&model, &cm, "lqr", &entry.pose)?));
-        }
-    }
-    let scen: Vec<&Scenario> = if quick {
-        SCENARIOS.iter().filter(|s| s.name == "push-back").collect()
-    } else {
-        SCENARIOS.iter().collect()
-    };
-    let tol = if quick { 10.0 } else { 1.0 };
-    let amps: Vec<f64> = if quick {
-        vec![SQUAT_AMPLITUDE]
-    } else {
-        vec![SQUAT_AMPLITUDE, SQUAT_SHALLOW]
-    };
-    let freqs: Vec<f64> = if quick { vec![1.0] } else { SQUAT_FREQUENCIES.to_vec() };
-    let variants: Vec<SquatGains> = if quick {
-        vec![SquatGains::FixedInverseDynamics]
-    } else {
-        SquatGains::ALL.to_vec()
-    };
-    let n_squat = amps.len() * freqs.len() * variants.len();
-    let total = ctrls.len() * scen.len() + n_squat + 1 + if quick { 0 } else { 3 };
+    let ctrls = controllers(&model, &c, &cm, &entry.pose)?;
+    let plan = Plan::new(quick);
+    let n_squat = plan.amps.len() * plan.freqs.len() * plan.variants.len();
+    let total = ctrls.len() * plan.scen.len() + n_squat + 1 + if quick { 0 } else { 3 };
     let pb = ProgressBar::new(total as u64);
     pb.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}").map_err(|e| e.to_string())?);
     let opts = SimOptions::default();
 
     // Pushes.
-    let rows: Vec<Row> = run_table(&model, &entry.q0, &feet, opts, &ctrls, &scen, tol, |r| {
+    let rows: Vec<Row> = run_table(&model, &entry.q0, &feet, opts, &ctrls, &plan.scen, plan.tol, |r| {
         pb.set_message(format!("{} {}: {:.1} N·s", r.scenario, r.controller, r.max_impulse));
         pb.inc(1);
     })?;
 
     // Real-time factor: 5 s of standing under the full LQR, one core.
     pb.set_message("real-time factor");
-    let mut pol = policy(&model, &c, "lqr", &entry.pose)?;
-    let mut sim = Sim::new(&model, entry.q0.clone(), vec![0.0; model.nv], feet.clone(), opts)?;
-    let t0 = std::time::Instant::now();
-    sim.run_until(RTF_SECONDS, &mut pol, |_| true)?;
-    let rtf_wall = t0.elapsed().as_secs_f64();
+    let rtf_wall = standing_wall_time(&model, &c, entry, &feet, opts)?;
     let rtf = RTF_SECONDS / rtf_wall;
     pb.inc(1);
 
-    // Squat.
-    let mut squats = Vec::new();
-    for &a in &amps {
-        let sq = Squat::prepare(&model, &c, 0, a);
-        for &f in &freqs {
-            for &g in &variants {
-                pb.set_message(format!("squat ±{:.1} cm {f} Hz {}", a * 100.0, g.name()));
-                let r = match &sq {
-                    Ok(sq) => squat::run(&model, &c, sq, opts, f, g).map_err(|e| e.to_string()),
-                    Err(e) => Err(e.clone()),
-                };
-                squats.push((a, f, g, r));
-                pb.inc(1);
-            }
-        }
-    }
+    let squats = run_squats(&model, &c, &plan, opts, &pb);
 
     // Pose change, contact switch.
     let mut poses = Vec::new();
     let mut switch = None;
     if !quick {
-        match PoseChange::prepare(&model, &c, 0) {
-            Ok(pc) => {
-                for id in [false, true] {
-                    pb.set_message(format!("pose change to {}", pc.target));
-                    poses.push(pose_change::run(&model, &c, &pc, opts, id).map_err(|e| e.to_string()));
-                    pb.inc(1);
-                }
-            }
-            Err(e) => {
-                poses.push(Err(e));
-                pb.inc(2);
-            }
-        }
+        poses = run_pose_changes(&model, &c, opts, &pb);
         pb.set_message("contact switch");
-        let cs = (|| -> Result<_, String> {
-            let c2 = match contact_switch::single_support_config(&cfg, &model, &c)? {
-                Some(cfg2) => cfg2
-                    .design_controller(&model)
-                    .map_err(|e| e.to_string())?
-                    .ok_or("no controller")?,
-                None => c.clone(),
-            };
-            let cs = ContactSwitch::prepare(&model, &c2)?;
-            contact_switch::run(&model, &c2, &cs, opts).map_err(|e| e.to_string())
-        })();
-        switch = Some(cs);
+        switch = Some(run_contact_switch(&cfg, &model, &c, opts));
         pb.inc(1);
     }
     pb.finish_and_clear();
@@ -145,14 +126,140 @@ pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::er
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let mut md = format!(
         "Push recovery on {} (pose {}, dt {} s, contact k = {:.0e} N/m, d = {:.0e} N·s/m, μ = {} per corner); largest rejected impulse by bisection on the force at 0.1 s ({} N resolution).\n\n{}",
-        model.name, entry.pose, opts.dt, opts.contact.k, opts.contact.d, opts.contact.mu, tol, markdown(&rows)
+        model.name, entry.pose, opts.dt, opts.contact.k, opts.contact.d, opts.contact.mu, plan.tol, markdown(&rows)
     );
     md.push_str(&format!(
         "\nReal-time factor: {RTF_SECONDS} s of standing under the full LQR simulated in {rtf_wall:.2} s wall = {rtf:.1}× real time (one core, dt {} s, 1 kHz control).\n",
         opts.dt
     ));
-    md.push_str("\nSquat (base height d(t) = 1 cm + A·(1 − cos 2πft) below nominal; RMS over whole periods, ≥ 5 s):\n\n| amplitude | f (Hz) | controller | fall | RMS z (mm) | peak z (mm) | RMS base (mm) | peak abs(τ)/limit |\n|---|---|---|---|---|---|---|---|\n");
-    for (a, f, g, r) in &squats {
+    md.push_str(&squat_table(&squats));
+    md.push_str(&pose_change_table(&poses));
+    if let Some(s) = &switch {
+        md.push_str(&contact_switch_line(s));
+    }
+    if !quick {
+        md.push_str(&write_figures(
+            out, &model, entry, &feet, opts, &ctrls, &plan.scen, &squats,
+        )?);
+    }
+
+    std::fs::write(out.join("results.md"), &md).map_err(|e| format!("{}: {e}", out.display()))?;
+    let js = json!({
+        "robot": model.name, "pose": entry.pose, "push": rows,
+        "real_time_factor": { "simulated_s": RTF_SECONDS, "wall_s": rtf_wall, "factor": rtf },
+        "squat": squats.iter().map(|(a, f, g, r)| json!({ "amplitude": a, "frequency": f, "controller": g.name(),
+            "report": r.as_ref().ok(), "error": r.as_ref().err() })).collect::<Vec<_>>(),
+        "pose_change": poses.iter().map(|r| json!({ "report": r.as_ref().ok(), "error": r.as_ref().err() })).collect::<Vec<_>>(),
+        "contact_switch": switch.as_ref().map(|r| json!({ "report": r.as_ref().ok(), "error": r.as_ref().err() })),
+    });
+    std::fs::write(out.join("results.json"), serde_json::to_string_pretty(&js)? + "\n")
+        .map_err(|e| format!("{}: {e}", out.display()))?;
+    print!("{md}");
+    Ok(())
+}
+
+/// Every controller of the config at `pose`, the LQR-momentum one after
+/// the full LQR.
+fn controllers<'m>(
+    model: &'m Model,
+    c: &Controller,
+    cm: &Controller,
+    pose: &str,
+) -> Result<Vec<(String, SimPolicy<'m>)>, String> {
+    let mut ctrls: Vec<(String, SimPolicy)> = Vec::new();
+    for n in names(c) {
+        ctrls.push((n.clone(), policy(model, c, &n, pose)?));
+        if n == "lqr" {
+            ctrls.push(("lqr-momentum".into(), policy(model, cm, "lqr", pose)?));
+        }
+    }
+    Ok(ctrls)
+}
+
+/// The wall-clock seconds of [`RTF_SECONDS`] of standing under the full
+/// LQR.
+fn standing_wall_time(
+    model: &Model,
+    c: &Controller,
+    entry: &ScheduleEntry,
+    feet: &[Foot],
+    opts: SimOptions,
+) -> Result<f64, Box<dyn std::error::Error>> {
+    let mut pol = policy(model, c, "lqr", &entry.pose)?;
+    let mut sim = Sim::new(model, entry.q0.clone(), vec![0.0; model.nv], feet.to_vec(), opts)?;
+    let t0 = std::time::Instant::now();
+    sim.run_until(RTF_SECONDS, &mut pol, |_| true)?;
+    Ok(t0.elapsed().as_secs_f64())
+}
+
+/// Every squat of the plan about the first table entry.
+fn run_squats(model: &Model, c: &Controller, plan: &Plan, opts: SimOptions, pb: &ProgressBar) -> Vec<SquatRun> {
+    let mut squats = Vec::new();
+    for &a in &plan.amps {
+        let sq = Squat::prepare(model, c, 0, a);
+        for &f in &plan.freqs {
+            for &g in &plan.variants {
+                pb.set_message(format!("squat ±{:.1} cm {f} Hz {}", a * 100.0, g.name()));
+                let r = match &sq {
+                    Ok(sq) => squat::run(model, c, sq, opts, f, g).map_err(|e| e.to_string()),
+                    Err(e) => Err(e.clone()),
+                };
+                squats.push((a, f, g, r));
+                pb.inc(1);
+            }
+        }
+    }
+    squats
+}
+
+/// The pose change from the first entry, with the table's τ₀ and with the
+/// inverse-dynamics feed-forward.
+fn run_pose_changes(
+    model: &Model,
+    c: &Controller,
+    opts: SimOptions,
+    pb: &ProgressBar,
+) -> Vec<Result<PoseChangeReport, String>> {
+    let mut poses = Vec::new();
+    match PoseChange::prepare(model, c, 0) {
+        Ok(pc) => {
+            for id in [false, true] {
+                pb.set_message(format!("pose change to {}", pc.target));
+                poses.push(pose_change::run(model, c, &pc, opts, id).map_err(|e| e.to_string()));
+                pb.inc(1);
+            }
+        }
+        Err(e) => {
+            poses.push(Err(e));
+            pb.inc(2);
+        }
+    }
+    poses
+}
+
+/// The contact switch, designed with the single-support set and pose the
+/// config may lack.
+fn run_contact_switch(
+    cfg: &Config,
+    model: &Model,
+    c: &Controller,
+    opts: SimOptions,
+) -> Result<ContactSwitchReport, String> {
+    let c2 = match contact_switch::single_support_config(cfg, model, c)? {
+        Some(cfg2) => cfg2
+            .design_controller(model)
+            .map_err(|e| e.to_string())?
+            .ok_or("no controller")?,
+        None => c.clone(),
+    };
+    let cs = ContactSwitch::prepare(model, &c2)?;
+    contact_switch::run(model, &c2, &cs, opts).map_err(|e| e.to_string())
+}
+
+/// The squat section of `results.md`.
+fn squat_table(squats: &[SquatRun]) -> String {
+    let mut md = String::from("\nSquat (base height d(t) = 1 cm + A·(1 − cos 2πft) below nominal; RMS over whole periods, ≥ 5 s):\n\n| amplitude | f (Hz) | controller | fall | RMS z (mm) | peak z (mm) | RMS base (mm) | peak abs(τ)/limit |\n|---|---|---|---|---|---|---|---|\n");
+    for (a, f, g, r) in squats {
         match r {
             Ok(r) => md.push_str(&format!(
                 "| ±{:.1} cm | {f} | {} | {} | {:.2} | {:.2} | {:.2} | {:.2} ({}) |\n",
@@ -172,9 +279,15 @@ pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::er
             )),
         }
     }
+    md
+}
+
+/// The pose-change section of `results.md` (empty without runs).
+fn pose_change_table(poses: &[Result<PoseChangeReport, String>]) -> String {
+    let mut md = String::new();
     if !poses.is_empty() {
         md.push_str("\nPose change (minimum-jerk over 1.5 s, held 2.5 s):\n\n| target | controller | fall | reached | peak CoM error (mm) | final CoM error (mm) | final joint error (rad) |\n|---|---|---|---|---|---|---|\n");
-        for r in &poses {
+        for r in poses {
             match r {
                 Ok(r) => md.push_str(&format!(
                     "| {} | {} | {} | {} | {:.2} | {:.2} | {:.4} |\n",
@@ -190,114 +303,115 @@ pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::er
             }
         }
     }
-    if let Some(s) = &switch {
-        md.push_str("\nContact switch (double → single → double, swing foot lifted 2 cm):\n\n");
-        match s {
-            Ok(r) => md.push_str(&format!(
-                "fall {}, completed {}, swing sole lifted {:.1} mm, peak CoM error {:.1} mm, final CoM error {:.1} mm.\n",
-                fmt_fall(&r.fall), r.completed, r.max_lift * 1e3, r.peak_com_error * 1e3, r.final_com_error * 1e3
-            )),
-            Err(e) => md.push_str(&format!("error: {e}\n")),
-        }
-    }
+    md
+}
 
-    // Plots.
-    if !quick {
-        let mut figs = String::from("\nFigures:\n\n");
-        let push_back = SCENARIOS.iter().find(|s| s.name == "push-back").ok_or("no push-back")?;
-        let mut series = Vec::new();
-        let mut legend = Vec::new();
-        let mut lqr_report = None;
-        for (i, (n, p)) in ctrls.iter().enumerate() {
-            let b = Bench::new(&model, &entry.q0, feet.clone(), opts, p.clone())?;
-            let r = b.run(push_back, 150.0)?;
-            series.push((
-                r.com_trace.iter().map(|&(t, e)| (t, e * 1e3)).collect::<Vec<_>>(),
-                PALETTE[i % PALETTE.len()],
-            ));
-            legend.push(format!("{n} {:?}", PALETTE[i % PALETTE.len()]));
-            if n == "lqr" {
-                lqr_report = Some(r);
-            }
+/// The contact-switch section of `results.md`.
+fn contact_switch_line(s: &Result<ContactSwitchReport, String>) -> String {
+    let mut md = String::from("\nContact switch (double → single → double, swing foot lifted 2 cm):\n\n");
+    match s {
+        Ok(r) => {
+            md.push_str(&format!(
+            "fall {}, completed {}, swing sole lifted {:.1} mm, peak CoM error {:.1} mm, final CoM error {:.1} mm.\n",
+            fmt_fall(&r.fall), r.completed, r.max_lift * 1e3, r.peak_com_error * 1e3, r.final_com_error * 1e3
+        ))
         }
-        let (img, (lo, hi)) = line_plot(&series, 800, 300, (0.0, 3.1), None);
-        write_png(&out.join("com_error.png"), &img)?;
-        figs.push_str(&format!(
-            "- `com_error.png`: CoM error ‖c − c_nom‖ (mm, {lo:.1} to {hi:.1}) against time (0 to 3.1 s, grid 0.5 s) after a 150 N × 0.1 s push-back, per controller (RGB): {}.\n",
-            legend.join(", ")
+        Err(e) => md.push_str(&format!("error: {e}\n")),
+    }
+    md
+}
+
+/// Writes the plots into `out` and returns their section of `results.md`.
+fn write_figures(
+    out: &Path,
+    model: &Model,
+    entry: &ScheduleEntry,
+    feet: &[Foot],
+    opts: SimOptions,
+    ctrls: &[(String, SimPolicy)],
+    scen: &[&Scenario],
+    squats: &[SquatRun],
+) -> Result<String, Box<dyn std::error::Error>> {
+    let mut figs = String::from("\nFigures:\n\n");
+    let push_back = SCENARIOS.iter().find(|s| s.name == "push-back").ok_or("no push-back")?;
+    let mut series = Vec::new();
+    let mut legend = Vec::new();
+    let mut lqr_report = None;
+    for (i, (n, p)) in ctrls.iter().enumerate() {
+        let b = Bench::new(model, &entry.q0, feet.to_vec(), opts, p.clone())?;
+        let r = b.run(push_back, 150.0)?;
+        series.push((
+            r.com_trace.iter().map(|&(t, e)| (t, e * 1e3)).collect::<Vec<_>>(),
+            PALETTE[i % PALETTE.len()],
         ));
-        if let Some(r) = &lqr_report {
-            let nu = model.nv - 6;
-            let names = model.joint_names();
-            let errs: Vec<(Vec<(f64, f64)>, [u8; 3])> = (0..nu)
-                .map(|j| {
-                    (
-                        r.frames.iter().map(|f| (f.0, f.2[j])).collect(),
-                        PALETTE[j % PALETTE.len()],
-                    )
-                })
-                .collect();
-            let taus: Vec<(Vec<(f64, f64)>, [u8; 3])> = (0..nu)
-                .map(|j| {
-                    (
-                        r.frames.iter().map(|f| (f.0, f.3[j] - entry.tau0[j])).collect(),
-                        PALETTE[j % PALETTE.len()],
-                    )
-                })
-                .collect();
-            let (a, (alo, ahi)) = line_plot(&errs, 800, 250, (0.0, 3.1), None);
-            let (b, (blo, bhi)) = line_plot(&taus, 800, 250, (0.0, 3.1), None);
-            write_png(&out.join("joints.png"), &stack(&[a, b])?)?;
-            figs.push_str(&format!(
-                "- `joints.png`: full LQR, 150 N push-back: joint errors θ − θ₀ (top, {alo:.3} to {ahi:.3} rad) and torques τ − τ₀ (bottom, {blo:.0} to {bhi:.0} N·m) against time, every joint (colours cycle in joint order: {}).\n",
-                names.join(", ")
-            ));
+        legend.push(format!("{n} {:?}", PALETTE[i % PALETTE.len()]));
+        if n == "lqr" {
+            lqr_report = Some(r);
         }
-        for s in &scen {
-            let p = &ctrls[0].1;
-            let b = Bench::new(&model, &entry.q0, feet.clone(), opts, p.clone())?;
-            let r = b.run(s, s.force)?;
-            let times = [0.0, 0.1, 0.2, 0.3, 0.5, 1.0, 2.0];
-            let picks: Vec<&[f64]> = times
-                .iter()
-                .filter_map(|t| {
-                    r.frames
-                        .iter()
-                        .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
-                        .map(|f| f.1.as_slice())
-                })
-                .collect();
-            let img = strip(&model, &picks)?;
-            write_png(&out.join(format!("strip_{}.png", s.name)), &img)?;
-            figs.push_str(&format!(
-                "- `strip_{}.png`: full LQR, {} at {:.0} N: front and side views at t = 0, 0.1, 0.2, 0.3, 0.5, 1, 2 s after the push start (nearest 10 ms frame; the run may end earlier at a fall: {:?}).\n",
-                s.name, s.name, s.force, r.outcome
-            ));
-        }
-        if let Some((_, _, _, Ok(r))) = squats
-            .iter()
-            .find(|(a, f, g, _)| *a == SQUAT_SHALLOW && *f == 1.0 && *g == SquatGains::FixedInverseDynamics)
-        {
-            let z: Vec<(f64, f64)> = r.trace.iter().map(|x| (x.0, x.1 * 1e3)).collect();
-            let zr: Vec<(f64, f64)> = r.trace.iter().map(|x| (x.0, x.2 * 1e3)).collect();
-            let (img, (lo, hi)) = line_plot(&[(zr, [160, 160, 160]), (z, PALETTE[0])], 800, 250, (0.0, 5.0), None);
-            write_png(&out.join("squat.png"), &img)?;
-            figs.push_str(&format!("- `squat.png`: 1 Hz squat ±1.8 cm, fixed K with the ID feed-forward: base height (mm, {lo:.0} to {hi:.0}), actual blue, desired grey, 0 to 5 s (Mason Fig. 6).\n"));
-        }
-        md.push_str(&figs);
     }
-
-    std::fs::write(out.join("results.md"), &md).map_err(|e| format!("{}: {e}", out.display()))?;
-    let js = json!({
-        "robot": model.name, "pose": entry.pose, "push": rows,
-        "real_time_factor": { "simulated_s": RTF_SECONDS, "wall_s": rtf_wall, "factor": rtf },
-        "squat": squats.iter().map(|(a, f, g, r)| json!({ "amplitude": a, "frequency": f, "controller": g.name(),
-            "report": r.as_ref().ok(), "error": r.as_ref().err() })).collect::<Vec<_>>(),
-        "pose_change": poses.iter().map(|r| json!({ "report": r.as_ref().ok(), "error": r.as_ref().err() })).collect::<Vec<_>>(),
-        "contact_switch": switch.as_ref().map(|r| json!({ "report": r.as_ref().ok(), "error": r.as_ref().err() })),
-    });
-    std::fs::write(out.join("results.json"), serde_json::to_string_pretty(&js)? + "\n")
-        .map_err(|e| format!("{}: {e}", out.display()))?;
-    print!("{md}");
-    Ok(())
+    let (img, (lo, hi)) = line_plot(&series, 800, 300, (0.0, 3.1), None);
+    write_png(&out.join("com_error.png"), &img)?;
+    figs.push_str(&format!(
+        "- `com_error.png`: CoM error ‖c − c_nom‖ (mm, {lo:.1} to {hi:.1}) against time (0 to 3.1 s, grid 0.5 s) after a 150 N × 0.1 s push-back, per controller (RGB): {}.\n",
+        legend.join(", ")
+    ));
+    if let Some(r) = &lqr_report {
+        let nu = model.nv - 6;
+        let names = model.joint_names();
+        let errs: Vec<(Vec<(f64, f64)>, [u8; 3])> = (0..nu)
+            .map(|j| {
+                (
+                    r.frames.iter().map(|f| (f.0, f.2[j])).collect(),
+                    PALETTE[j % PALETTE.len()],
+                )
+            })
+            .collect();
+        let taus: Vec<(Vec<(f64, f64)>, [u8; 3])> = (0..nu)
+            .map(|j| {
+                (
+                    r.frames.iter().map(|f| (f.0, f.3[j] - entry.tau0[j])).collect(),
+                    PALETTE[j % PALETTE.len()],
+                )
+            })
+            .collect();
+        let (a, (alo, ahi)) = line_plot(&errs, 800, 250, (0.0, 3.1), None);
+        let (b, (blo, bhi)) = line_plot(&taus, 800, 250, (0.0, 3.1), None);
+        write_png(&out.join("joints.png"), &stack(&[a, b])?)?;
+        figs.push_str(&format!(
+            "- `joints.png`: full LQR, 150 N push-back: joint errors θ − θ₀ (top, {alo:.3} to {ahi:.3} rad) and torques τ − τ₀ (bottom, {blo:.0} to {bhi:.0} N·m) against time, every joint (colours cycle in joint order: {}).\n",
+            names.join(", ")
+        ));
+    }
+    for s in scen {
+        let p = &ctrls[0].1;
+        let b = Bench::new(model, &entry.q0, feet.to_vec(), opts, p.clone())?;
+        let r = b.run(s, s.force)?;
+        let times = [0.0, 0.1, 0.2, 0.3, 0.5, 1.0, 2.0];
+        let picks: Vec<&[f64]> = times
+            .iter()
+            .filter_map(|t| {
+                r.frames
+                    .iter()
+                    .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
+                    .map(|f| f.1.as_slice())
+            })
+            .collect();
+        let img = strip(model, &picks)?;
+        write_png(&out.join(format!("strip_{}.png", s.name)), &img)?;
+        figs.push_str(&format!(
+            "- `strip_{}.png`: full LQR, {} at {:.0} N: front and side views at t = 0, 0.1, 0.2, 0.3, 0.5, 1, 2 s after the push start (nearest 10 ms frame; the run may end earlier at a fall: {:?}).\n",
+            s.name, s.name, s.force, r.outcome
+        ));
+    }
+    if let Some((_, _, _, Ok(r))) = squats
+        .iter()
+        .find(|(a, f, g, _)| *a == SQUAT_SHALLOW && *f == 1.0 && *g == SquatGains::FixedInverseDynamics)
+    {
+        let z: Vec<(f64, f64)> = r.trace.iter().map(|x| (x.0, x.1 * 1e3)).collect();
+        let zr: Vec<(f64, f64)> = r.trace.iter().map(|x| (x.0, x.2 * 1e3)).collect();
+        let (img, (lo, hi)) = line_plot(&[(zr, [160, 160, 160]), (z, PALETTE[0])], 800, 250, (0.0, 5.0), None);
+        write_png(&out.join("squat.png"), &img)?;
+        figs.push_str(&format!("- `squat.png`: 1 Hz squat ±1.8 cm, fixed K with the ID feed-forward: base height (mm, {lo:.0} to {hi:.0}), actual blue, desired grey, 0 to 5 s (Mason Fig. 6).\n"));
+    }
+    Ok(figs)
 }
