@@ -1,6 +1,6 @@
 //! The scalar abstraction the engine is generic over.
 //!
-//! Bit-for-bit rules (see the README's Architecture section):
+//! Bit-for-bit rules (see docs/conventions.md):
 //! - transcendental functions come from the `libm` crate, never from `std`,
 //!   because glibc and `libm` differ by one ulp on a few percent of inputs;
 //! - no operation is fused (`mul_add` is never called) or reassociated;

@@ -90,7 +90,7 @@ enum Command {
         #[arg(long)]
         name: Option<String>,
     },
-    /// Evaluate the engine on samples and print JSON (see the README for the format).
+    /// Evaluate the engine on samples and print JSON (see docs/cli.md for the format).
     Eval {
         #[command(flatten)]
         robot: RobotArgs,
@@ -105,7 +105,7 @@ enum Command {
     Identify {
         #[command(flatten)]
         robot: RobotArgs,
-        /// JSON log (see the README / `identify::log` for the format).
+        /// JSON log (see docs/identification.md / `identify::log` for the format).
         #[arg(long)]
         log: PathBuf,
         /// The identified URDF to write.

@@ -1,4 +1,4 @@
-//! The `tauforge` command line. See `tauforge --help` and the README.
+//! The `tauforge` command line. See `tauforge --help` and docs/cli.md.
 
 use std::process::ExitCode;
 

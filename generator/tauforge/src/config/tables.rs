@@ -1,7 +1,7 @@
 //! The controller part of a config file: contacts, contact sets, nominal
 //! poses and the controller's kind and weights (the `[[contacts]]`,
 //! `[[contact_sets]]`, `[[poses]]` and `[controller]` tables of a TOML
-//! config; see the README's config reference), and its resolution against
+//! config; see docs/config.md), and its resolution against
 //! a loaded model into frame indices, `q` vectors and design options.
 //!
 //! Every error names the config file, the table entry and the reason.
@@ -882,7 +882,7 @@ fn resolve_poses(
             if !angle.is_finite() {
                 return Err(err(&el, format!("joints: \"{name}\" = {angle} is not finite")));
             }
-            // Continuous joints have one angle coordinate too (README: conventions).
+            // Continuous joints have one angle coordinate too (docs/conventions.md).
             let _ = kind;
             q[iq] = angle;
         }

@@ -303,7 +303,7 @@ fn statements(p: &Program, scalar: ScalarType) -> Vec<TokenStream> {
     // scalar one, so the bits stay the same; elsewhere the tuples compile to
     // the scalar code. Callgrind, inverse_dynamics on x86-64 (SSE2):
     // talos_full_v2 and hyq_no_sensors fewer instructions, ur5_robot the same
-    // (README, Benchmarks).
+    // (docs/results.md, benchmark).
     let partner = super::pairs::find_pairs(p);
     let seed = super::pairs::seeds(p, &partner, SEED_DEPTH);
     for (i, pb) in super::pairs::pair_order(p, &partner, &call_first_order(p)) {

@@ -4,7 +4,7 @@
 //! placements, inertias, limits, frames), in `f64` exactly as parsed; the
 //! engine's [`crate::engine::Data`] holds per-call scratch in the scalar type.
 //!
-//! Conventions (Pinocchio's, see the README):
+//! Conventions (Pinocchio's, see docs/conventions.md):
 //! - bodies are numbered in depth-first order from the root, siblings sorted
 //!   by joint name (byte order); a body's parent always has a smaller index;
 //! - a floating base is body 0 with a [`JointKind::FreeFlyer`] joint,
