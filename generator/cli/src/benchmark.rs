@@ -18,7 +18,7 @@ use tauforge_sim::benchmark::{markdown, run as run_table, Row};
 use tauforge_sim::contact_switch::{self, ContactSwitch};
 use tauforge_sim::controllers::{names, policy, SimPolicy};
 use tauforge_sim::integrator::{Sim, SimOptions};
-use tauforge_sim::plots::{line_plot, stack, strip, write_png, PALETTE};
+use tauforge_sim::plots::{captioned, line_plot, stacked_plots, strip, write_png, Axes, Dash, Series, PALETTE};
 use tauforge_sim::pose_change::{self, PoseChange};
 use tauforge_sim::scenario::{feet_of, Bench, Scenario, SCENARIOS};
 use tauforge_sim::squat::{self, Squat, SquatGains, SQUAT_AMPLITUDE, SQUAT_FREQUENCIES};
@@ -204,6 +204,8 @@ pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::er
     // Plots.
     if !quick {
         let mut figs = String::from("\nFigures:\n\n");
+        // The caption line of every figure names the command that made it.
+        let cmd = format!("tauforge benchmark {}", config.display());
         let push_back = SCENARIOS.iter().find(|s| s.name == "push-back").ok_or("no push-back")?;
         let mut series = Vec::new();
         let mut legend = Vec::new();
@@ -211,45 +213,74 @@ pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::er
         for (i, (n, p)) in ctrls.iter().enumerate() {
             let b = Bench::new(&model, &entry.q0, feet.clone(), opts, p.clone())?;
             let r = b.run(push_back, 150.0)?;
-            series.push((
-                r.com_trace.iter().map(|&(t, e)| (t, e * 1e3)).collect::<Vec<_>>(),
-                PALETTE[i % PALETTE.len()],
-            ));
+            series.push(Series {
+                label: n.clone(),
+                points: r.com_trace.iter().map(|&(t, e)| (t, e * 1e3)).collect(),
+                colour: PALETTE[i % PALETTE.len()],
+                dash: Dash::cycle(i),
+                width: 1,
+            });
             legend.push(format!("{n} {:?}", PALETTE[i % PALETTE.len()]));
             if n == "lqr" {
                 lqr_report = Some(r);
             }
         }
-        let (img, (lo, hi)) = line_plot(&series, 800, 300, (0.0, 3.1), None);
-        write_png(&out.join("com_error.png"), &img)?;
+        let axes = Axes {
+            title: "CoM error after a 150 N × 0.1 s push-back",
+            x_label: "time since the push start (s)",
+            y_label: "CoM error ‖c − c_nom‖ (mm)",
+            legend_title: "controller",
+            x_range: (0.0, 3.1),
+            y_range: None,
+        };
+        let (img, (lo, hi)) = line_plot(&series, &axes, 900, 360)?;
+        let caption = format!("{cmd} — pose {}, push-back 150 N × 0.1 s", entry.pose);
+        write_png(&out.join("com_error.png"), &captioned(&img, &caption)?)?;
         figs.push_str(&format!(
-            "- `com_error.png`: CoM error ‖c − c_nom‖ (mm, {lo:.1} to {hi:.1}) against time (0 to 3.1 s, grid 0.5 s) after a 150 N × 0.1 s push-back, per controller (RGB): {}.\n",
+            "- `com_error.png`: CoM error ‖c − c_nom‖ (mm, {lo:.1} to {hi:.1}) against time (0 to 3.1 s) after a 150 N × 0.1 s push-back, per controller (legend; RGB): {}.\n",
             legend.join(", ")
         ));
         if let Some(r) = &lqr_report {
             let nu = model.nv - 6;
             let names = model.joint_names();
-            let errs: Vec<(Vec<(f64, f64)>, [u8; 3])> = (0..nu)
-                .map(|j| {
-                    (
-                        r.frames.iter().map(|f| (f.0, f.2[j])).collect(),
-                        PALETTE[j % PALETTE.len()],
-                    )
-                })
-                .collect();
-            let taus: Vec<(Vec<(f64, f64)>, [u8; 3])> = (0..nu)
-                .map(|j| {
-                    (
-                        r.frames.iter().map(|f| (f.0, f.3[j] - entry.tau0[j])).collect(),
-                        PALETTE[j % PALETTE.len()],
-                    )
-                })
-                .collect();
-            let (a, (alo, ahi)) = line_plot(&errs, 800, 250, (0.0, 3.1), None);
-            let (b, (blo, bhi)) = line_plot(&taus, 800, 250, (0.0, 3.1), None);
-            write_png(&out.join("joints.png"), &stack(&[a, b])?)?;
+            let per_joint = |value: &dyn Fn(&(f64, Vec<f64>, Vec<f64>, Vec<f64>), usize) -> f64| -> Vec<Series> {
+                (0..nu)
+                    .map(|j| Series {
+                        label: names
+                            .get(j)
+                            .map(|n| n.to_string())
+                            .unwrap_or_else(|| format!("joint {j}")),
+                        points: r.frames.iter().map(|f| (f.0, value(f, j))).collect(),
+                        colour: PALETTE[j % PALETTE.len()],
+                        dash: Dash::cycle(j),
+                        width: 1,
+                    })
+                    .collect()
+            };
+            let errs = per_joint(&|f, j| f.2[j]);
+            let taus = per_joint(&|f, j| f.3[j] - entry.tau0[j]);
+            let axes = |title, y_label| Axes {
+                title,
+                x_label: "time since the push start (s)",
+                y_label,
+                legend_title: "joint",
+                x_range: (0.0, 3.1),
+                y_range: None,
+            };
+            let (img, ranges) = stacked_plots(
+                &[
+                    (&errs, axes("full LQR, 150 N push-back: joint errors", "θ − θ₀ (rad)")),
+                    (&taus, axes("full LQR, 150 N push-back: joint torques", "τ − τ₀ (N·m)")),
+                ],
+                "joint",
+                1000,
+                320,
+            )?;
+            let [(alo, ahi), (blo, bhi)] = [ranges[0], ranges[1]];
+            let caption = format!("{cmd} — full LQR, pose {}, push-back 150 N × 0.1 s", entry.pose);
+            write_png(&out.join("joints.png"), &captioned(&img, &caption)?)?;
             figs.push_str(&format!(
-                "- `joints.png`: full LQR, 150 N push-back: joint errors θ − θ₀ (top, {alo:.3} to {ahi:.3} rad) and torques τ − τ₀ (bottom, {blo:.0} to {bhi:.0} N·m) against time, every joint (colours cycle in joint order: {}).\n",
+                "- `joints.png`: full LQR, 150 N push-back: joint errors θ − θ₀ (top, {alo:.3} to {ahi:.3} rad) and torques τ − τ₀ (bottom, {blo:.0} to {bhi:.0} N·m) against time, every joint (legend; colours cycle every 8 joints, then long dashes, short dashes, dots, in joint order: {}).\n",
                 names.join(", ")
             ));
         }
@@ -258,17 +289,22 @@ pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::er
             let b = Bench::new(&model, &entry.q0, feet.clone(), opts, p.clone())?;
             let r = b.run(s, s.force)?;
             let times = [0.0, 0.1, 0.2, 0.3, 0.5, 1.0, 2.0];
-            let picks: Vec<&[f64]> = times
+            let picks: Vec<(f64, &[f64])> = times
                 .iter()
                 .filter_map(|t| {
                     r.frames
                         .iter()
                         .min_by(|a, b| (a.0 - t).abs().total_cmp(&(b.0 - t).abs()))
-                        .map(|f| f.1.as_slice())
+                        .map(|f| (f.0, f.1.as_slice()))
                 })
                 .collect();
-            let img = strip(&model, &picks)?;
-            write_png(&out.join(format!("strip_{}.png", s.name)), &img)?;
+            let title = format!(
+                "full LQR, {} at {:.0} N: front and side views, t after the push start",
+                s.name, s.force
+            );
+            let img = strip(&model, &picks, &title)?;
+            let caption = format!("{cmd} — full LQR, pose {}, {} at {:.0} N", entry.pose, s.name, s.force);
+            write_png(&out.join(format!("strip_{}.png", s.name)), &captioned(&img, &caption)?)?;
             figs.push_str(&format!(
                 "- `strip_{}.png`: full LQR, {} at {:.0} N: front and side views at t = 0, 0.1, 0.2, 0.3, 0.5, 1, 2 s after the push start (nearest 10 ms frame; the run may end earlier at a fall: {:?}).\n",
                 s.name, s.name, s.force, r.outcome
@@ -280,8 +316,34 @@ pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::er
         {
             let z: Vec<(f64, f64)> = r.trace.iter().map(|x| (x.0, x.1 * 1e3)).collect();
             let zr: Vec<(f64, f64)> = r.trace.iter().map(|x| (x.0, x.2 * 1e3)).collect();
-            let (img, (lo, hi)) = line_plot(&[(zr, [160, 160, 160]), (z, PALETTE[0])], 800, 250, (0.0, 5.0), None);
-            write_png(&out.join("squat.png"), &img)?;
+            let series = [
+                Series {
+                    label: "desired".into(),
+                    points: zr,
+                    colour: [160, 160, 160],
+                    dash: Dash::Solid,
+                    // Drawn first and wider: visible around the actual height.
+                    width: 4,
+                },
+                Series {
+                    label: "actual".into(),
+                    points: z,
+                    colour: PALETTE[0],
+                    dash: Dash::Solid,
+                    width: 1,
+                },
+            ];
+            let axes = Axes {
+                title: "1 Hz squat ±1.8 cm, fixed K with the inverse-dynamics feed-forward",
+                x_label: "time since the squat start (s)",
+                y_label: "base height z (mm)",
+                legend_title: "base height",
+                x_range: (0.0, 5.0),
+                y_range: None,
+            };
+            let (img, (lo, hi)) = line_plot(&series, &axes, 900, 320)?;
+            let caption = format!("{cmd} — pose {}, squat ±1.8 cm at 1 Hz", entry.pose);
+            write_png(&out.join("squat.png"), &captioned(&img, &caption)?)?;
             figs.push_str(&format!("- `squat.png`: 1 Hz squat ±1.8 cm, fixed K with the ID feed-forward: base height (mm, {lo:.0} to {hi:.0}), actual blue, desired grey, 0 to 5 s (Mason Fig. 6).\n"));
         }
         md.push_str(&figs);

@@ -22,6 +22,27 @@ pub struct Overrides {
     pub name: Option<String>,
 }
 
+/// The command line of `generate` as the figure captions name it: the
+/// input and the options that change the design (not `--out`, so that
+/// regenerating elsewhere writes the same figures).
+fn command(input: &Path, over: &Overrides) -> String {
+    let mut c = format!("tauforge generate {}", input.display());
+    for (on, flag) in [
+        (over.fixed_base, "--fixed-base"),
+        (over.couple_mimic, "--couple-mimic"),
+        (over.lenient, "--lenient"),
+    ] {
+        if on {
+            c.push(' ');
+            c.push_str(flag);
+        }
+    }
+    if let Some(s) = over.scalar {
+        c.push_str(&format!(" --scalar {}", s.as_str()));
+    }
+    c
+}
+
 /// Runs `generate`.
 pub fn run(input: &Path, out: &Path, over: &Overrides) -> Result<(), Box<dyn std::error::Error>> {
     let mut cfg = Config::from_input(input)?;
@@ -59,7 +80,7 @@ pub fn run(input: &Path, out: &Path, over: &Overrides) -> Result<(), Box<dyn std
         })
     };
     let result = cfg.write_crate(out).and_then(|g| {
-        tauforge_sim::crate_figures::write_crate_figures(out, &g, &cfg.config_file())?;
+        tauforge_sim::crate_figures::write_crate_figures(out, &g, &cfg.config_file(), &command(input, over))?;
         Ok(g)
     });
     let elapsed = t0.elapsed();

@@ -1,17 +1,39 @@
 //! The figures `tauforge generate` writes beside an emitted crate: one gain
 //! heatmap per gain-table entry (`heatmaps/POSE.png`, [`crate::heatmap`])
 //! and, per reduced controller, its first five modes `θ₀ ± α·Ū_i`
-//! (`modes/NAME/`, [`crate::figures`]). Kept out of `tauforge` so that a
-//! `build.rs` needs no image library.
+//! (`modes/NAME/`, [`crate::figures`]). Each carries a caption line naming
+//! the command that made it. Kept out of `tauforge` so that a `build.rs`
+//! needs no image library.
 
 use crate::figures::write_mode_pngs;
-use crate::heatmap::write_png;
+use crate::heatmap::{write_png, Labels};
 use std::path::Path;
 use tauforge::config::{write_bytes_if_changed, GenerateError, Generated};
+use tauforge::model::Model;
+
+/// Names of the NV position states of `model`: the base's six (position
+/// x, y, z, rotation rx, ry, rz, in the base frame) if it floats, then
+/// the joints.
+pub fn state_names(model: &Model) -> Vec<String> {
+    let joints = model.joint_names();
+    let base = model.nv.saturating_sub(joints.len());
+    let mut out: Vec<String> = if base == 6 {
+        ["x", "y", "z", "rx", "ry", "rz"]
+            .iter()
+            .map(|a| format!("base {a}"))
+            .collect()
+    } else {
+        (0..base).map(|i| format!("base {i}")).collect()
+    };
+    out.extend(joints.iter().map(|j| j.to_string()));
+    out
+}
 
 /// Writes the heatmaps and mode figures of `g` into the crate directory
-/// `dir`; `file` names the config in errors. Nothing without a controller.
-pub fn write_crate_figures(dir: &Path, g: &Generated, file: &str) -> Result<(), GenerateError> {
+/// `dir`; `file` names the config in errors, `command` (e.g.
+/// `tauforge generate examples/humanoid38.toml`) goes into the captions.
+/// Nothing without a controller.
+pub fn write_crate_figures(dir: &Path, g: &Generated, file: &str, command: &str) -> Result<(), GenerateError> {
     let Some(c) = &g.controller else {
         return Ok(());
     };
@@ -32,17 +54,44 @@ pub fn write_crate_figures(dir: &Path, g: &Generated, file: &str) -> Result<(), 
             &contacts,
             5,
             0.3,
+            &d.name,
+            command,
         )
         .map_err(|e| GenerateError::Config {
             file: file.into(),
             reason: format!("reduced \"{}\": {e}", d.name),
         })?;
     }
+    let states = state_names(&g.model);
+    let base = g.model.nv - g.model.joint_names().len();
+    let torques: Vec<String> = g.model.joint_names().iter().map(|j| j.to_string()).collect();
     for e in &c.schedule.entries {
         let mut png = Vec::new();
         // Position gains: torques by the NV position states.
         let kp = e.k.columns(0, g.model.nv).clone_owned();
-        write_png(&mut png, &kp, 6).map_err(|err| GenerateError::Config {
+        let set = c.schedule.sets.get(e.set).map(String::as_str).unwrap_or("?");
+        let labels = Labels {
+            title: format!("position gain K_p, pose {} (contacts {set})", e.pose),
+            rows: if torques.len() == kp.nrows() {
+                torques.clone()
+            } else {
+                Vec::new()
+            },
+            cols: states.clone(),
+            row_axis: "torque τ of joint".into(),
+            col_axis: if base > 0 {
+                "position state θ ⊖ θ₀ (base, then joints)".into()
+            } else {
+                "position state θ − θ₀ (joints)".into()
+            },
+            unit: if base > 0 {
+                "K_p (N·m/rad; base x, y, z: N·m/m), colour ∝ √|K_p|".into()
+            } else {
+                "K_p (N·m/rad), colour ∝ √|K_p|".into()
+            },
+            caption: format!("{command} — gain K_p, pose {}", e.pose),
+        };
+        write_png(&mut png, &kp, base, &labels).map_err(|err| GenerateError::Config {
             file: file.into(),
             reason: format!("poses \"{}\": {err}", e.pose),
         })?;

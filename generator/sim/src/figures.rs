@@ -3,11 +3,21 @@
 //! drawn as lines between the world origins of each body and its parent
 //! (forward kinematics), front view (`y` right, `z` up, seen from `+x`) and
 //! side view (`x` right, `z` up, seen from `−y`), side by side.
-//! The nominal pose is grey, `+α` red, `−α` blue, the ground `z = 0` a thin
-//! line. Both displaced poses are projected back onto the contact manifold
+//! The nominal pose is grey, `+α` red, `−α` blue dashes (so that red shows
+//! where the two coincide, as the side view of a mode that swings the arms
+//! in opposition does), the ground `z = 0` a thin line. Both displaced poses are projected back onto the contact manifold
 //! as the [`tauforge::reduce::stiffness`] samples are, so the soles stay where they
 //! are and only the constraint-consistent motion of the mode shows.
+//!
+//! Drawn with `plotters` ([`crate::plots`] has the shared pieces): each
+//! view has axes in metres on one common scale (equal in both directions
+//! and both views), a title, a legend of the poses under the views and
+//! a caption line naming the command that made the figure.
 
+use crate::plots::{self, draw_error, legend_row, text, Area, Dash, Rgb, FONT, TITLE_H};
+use plotters::element::DashedPathElement;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, VPos};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use tauforge::engine::contact::Contact;
@@ -19,11 +29,23 @@ use tauforge::reduce::reduction::Reduction;
 use tauforge::reduce::stiffness::{hold_contacts, StiffnessOptions};
 use tauforge::reduce::ReduceError;
 
-/// Width of one view (pixels).
-pub const PANEL_W: usize = 320;
-/// Height of the picture (pixels).
+/// Width of one view of a mode figure (pixels).
+pub const PANEL_W: usize = 360;
+/// Height of one view of a mode figure (pixels).
 pub const PANEL_H: usize = 480;
-const MARGIN: f64 = 16.0;
+/// Size of one view in a frame strip ([`crate::plots::strip`]).
+pub const STRIP_PANEL: (usize, usize) = (260, 400);
+/// Height of the legend row under the views (pixels).
+pub const LEGEND_H: usize = 26;
+/// Space around the plot box of a view (pixels).
+const MARGIN: u32 = 8;
+/// Height of a view's own title (pixels).
+const SUBTITLE_H: u32 = 20;
+/// Label area left of (z axis) and under (horizontal axis) a view.
+const Y_LABELS: u32 = 54;
+const X_LABELS: u32 = 40;
+/// Free space around the figure in each view (m).
+const PAD: f64 = 0.05;
 /// Colour of the nominal pose.
 pub const GREY: [u8; 3] = [150, 150, 150];
 /// Colour of `+α`.
@@ -98,36 +120,28 @@ fn segments(model: &Model, data: &mut Data<f64>, q: &[f64]) -> Vec<([f64; 3], [f
         .collect()
 }
 
-fn draw_line(px: &mut [u8], w: usize, h: usize, a: (f64, f64), b: (f64, f64), c: [u8; 3]) {
-    let n = ((b.0 - a.0).abs().max((b.1 - a.1).abs()).ceil() as usize).max(1);
-    for s in 0..=n {
-        let t = s as f64 / n as f64;
-        let x = a.0 + (b.0 - a.0) * t;
-        let y = a.1 + (b.1 - a.1) * t;
-        for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-            let xi = x.floor() as i64 + dx;
-            let yi = y.floor() as i64 + dy;
-            if xi >= 0 && yi >= 0 && (xi as usize) < w && (yi as usize) < h {
-                let o = 3 * (yi as usize * w + xi as usize);
-                px[o..o + 3].copy_from_slice(&c);
-            }
-        }
-    }
+/// One pose to draw: configuration, colour, legend entry.
+#[derive(Clone, Copy, Debug)]
+pub struct Pose<'a> {
+    /// The configuration (NQ).
+    pub q: &'a [f64],
+    /// Line colour.
+    pub colour: [u8; 3],
+    /// Line pattern (a dashed pose lets one drawn before it show where
+    /// the two coincide).
+    pub dash: Dash,
+    /// Legend entry (a legend is drawn when there is more than one pose).
+    pub label: &'a str,
 }
 
-/// Renders `poses` (drawn in order, each with its colour) as an RGB image
-/// `(width, height, pixels)`: front view left, side view right, one
-/// common scale.
-pub fn render(model: &Model, poses: &[(&[f64], [u8; 3])]) -> Result<(usize, usize, Vec<u8>), ReduceError> {
+/// World-frame bounding box `(lo, hi)` of the segments of `qs`, the
+/// ground `z = 0` included.
+pub fn bounds(model: &Model, qs: &[&[f64]]) -> Result<([f64; 3], [f64; 3]), ReduceError> {
     let mut data = Data::<f64>::new(model);
-    let mut all = Vec::new();
-    for (q, c) in poses {
-        tauforge::reduce::check_len("pose", q, model.nq)?;
-        all.push((segments(model, &mut data, q), *c));
-    }
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-    for (segs, _) in &all {
-        for (a, b) in segs {
+    for q in qs {
+        tauforge::reduce::check_len("pose", q, model.nq)?;
+        for (a, b) in segments(model, &mut data, q) {
             for p in [a, b] {
                 for i in 0..3 {
                     lo[i] = lo[i].min(p[i]);
@@ -136,46 +150,212 @@ pub fn render(model: &Model, poses: &[(&[f64], [u8; 3])]) -> Result<(usize, usiz
             }
         }
     }
-    lo[2] = lo[2].min(0.0);
-    hi[2] = hi[2].max(0.0);
-    let span = |i: usize| (hi[i] - lo[i]).max(1e-3);
-    let scale = ((PANEL_W as f64 - 2.0 * MARGIN) / span(0).max(span(1))).min((PANEL_H as f64 - 2.0 * MARGIN) / span(2));
-    if !scale.is_finite() {
+    if !(lo.iter().chain(&hi).all(|x| x.is_finite())) {
         return Err(ReduceError::Picture("no segments to draw".into()));
     }
-    let w = 2 * PANEL_W;
-    let h = PANEL_H;
-    let mut px = vec![255u8; 3 * w * h];
-    // Centre of each view's horizontal axis: y (front), x (side).
-    let mid = |i: usize| 0.5 * (lo[i] + hi[i]);
-    let to_px = |panel: usize, horiz: f64, axis: usize, z: f64| {
-        (
-            panel as f64 * PANEL_W as f64 + PANEL_W as f64 / 2.0 + (horiz - mid(axis)) * scale,
-            PANEL_H as f64 - MARGIN - (z - lo[2]) * scale,
-        )
-    };
-    for panel in 0..2 {
-        let axis = if panel == 0 { 1 } else { 0 };
-        let g0 = to_px(panel, lo[axis] - 0.1, axis, 0.0);
-        let g1 = to_px(panel, hi[axis] + 0.1, axis, 0.0);
-        draw_line(&mut px, w, h, g0, g1, [200, 200, 200]);
-        // Panel separator.
-        if panel == 1 {
-            let x = PANEL_W as f64 - 1.0;
-            draw_line(&mut px, w, h, (x, 0.0), (x, h as f64 - 1.0), [230, 230, 230]);
-        }
-        for (segs, c) in &all {
-            for (a, b) in segs {
-                let pa = to_px(panel, a[axis], axis, a[2]);
-                let pb = to_px(panel, b[axis], axis, b[2]);
-                draw_line(&mut px, w, h, pa, pb, *c);
-            }
-        }
-    }
-    Ok((w, h, px))
+    lo[2] = lo[2].min(0.0);
+    hi[2] = hi[2].max(0.0);
+    Ok((lo, hi))
 }
 
-/// Writes the picture of mode `mode` (0-based) as a PNG to `out`.
+/// The plot box of a `pw`×`ph` view (pixels): what the chart's margins,
+/// title and label areas leave.
+fn plot_box((pw, ph): (usize, usize)) -> (f64, f64) {
+    (
+        pw as f64 - 2.0 * MARGIN as f64 - Y_LABELS as f64,
+        ph as f64 - 2.0 * MARGIN as f64 - X_LABELS as f64 - SUBTITLE_H as f64,
+    )
+}
+
+/// Shown ranges `(horizontal of the front view, of the side view, z)` for
+/// `bounds` in views of `panel` pixels: one scale (pixels per metre) in
+/// both directions and both views, the figure centred, the ground at the
+/// bottom.
+fn view_ranges((lo, hi): ([f64; 3], [f64; 3]), panel: (usize, usize)) -> Result<[(f64, f64); 3], ReduceError> {
+    let (bw, bh) = plot_box(panel);
+    let span = |i: usize| (hi[i] - lo[i]).max(1e-3) + 2.0 * PAD;
+    let scale = (bw / span(0).max(span(1))).min(bh / span(2));
+    if !(scale.is_finite() && scale > 0.0 && bw > 0.0 && bh > 0.0) {
+        return Err(ReduceError::Picture("no room to draw".into()));
+    }
+    let around = |i: usize| {
+        let mid = 0.5 * (lo[i] + hi[i]);
+        (mid - 0.5 * bw / scale, mid + 0.5 * bw / scale)
+    };
+    let z0 = lo[2] - PAD;
+    Ok([around(1), around(0), (z0, z0 + bh / scale)])
+}
+
+/// Draws one view into `area`: `axis` (1: y, front; 0: x, side) against z.
+fn view(
+    area: &Area<'_>,
+    all: &[(Vec<([f64; 3], [f64; 3])>, [u8; 3], Dash)],
+    axis: usize,
+    ranges: [(f64, f64); 3],
+    title: &str,
+) -> Result<(), String> {
+    let (h0, h1) = if axis == 1 { ranges[0] } else { ranges[1] };
+    let (z0, z1) = ranges[2];
+    let (sub, body) = area.split_vertically(SUBTITLE_H as i32);
+    let (w, _) = sub.dim_in_pixel();
+    sub.draw_text(
+        title,
+        &text(14, BLACK, HPos::Center, VPos::Center),
+        (
+            (MARGIN + Y_LABELS) as i32 + (w - MARGIN * 2 - Y_LABELS) as i32 / 2,
+            SUBTITLE_H as i32 / 2 + 2,
+        ),
+    )
+    .map_err(draw_error)?;
+    let mut chart = ChartBuilder::on(&body)
+        .margin(MARGIN)
+        .x_label_area_size(X_LABELS)
+        .y_label_area_size(Y_LABELS)
+        .build_cartesian_2d(h0..h1, z0..z1)
+        .map_err(draw_error)?;
+    let (fx, fz) = (plots::tick_formatter(h1 - h0, 6), plots::tick_formatter(z1 - z0, 8));
+    chart
+        .configure_mesh()
+        .x_desc(if axis == 1 { "y (m)" } else { "x (m)" })
+        .y_desc("z (m)")
+        .x_label_formatter(&fx)
+        .y_label_formatter(&fz)
+        .label_style((FONT, 12))
+        .axis_desc_style((FONT, 12))
+        .x_labels(6)
+        .y_labels(8)
+        .bold_line_style(RGBColor(232, 232, 232))
+        .light_line_style(RGBColor(247, 247, 247))
+        .draw()
+        .map_err(draw_error)?;
+    // The ground z = 0.
+    chart
+        .draw_series(std::iter::once(PathElement::new(
+            vec![(h0, 0.0), (h1, 0.0)],
+            ShapeStyle::from(&RGBColor(170, 170, 170)).stroke_width(1),
+        )))
+        .map_err(draw_error)?;
+    for (segs, c, dash) in all {
+        let style = ShapeStyle::from(&RGBColor(c[0], c[1], c[2])).stroke_width(2);
+        for (a, b) in segs {
+            let pts = [(a[axis], a[2]), (b[axis], b[2])];
+            match dash {
+                Dash::Solid => chart.draw_series(std::iter::once(PathElement::new(pts, style))),
+                _ => chart.draw_series(std::iter::once(DashedPathElement::new(pts, 6, 4, style))),
+            }
+            .map_err(draw_error)?;
+        }
+    }
+    Ok(())
+}
+
+/// Renders `poses` (drawn in order) as front view (left) and side view
+/// (right), each `panel` pixels, under `title`, on the scale of `bounds`
+/// (`None`: the poses' own, see [`bounds`]); a legend row under the views
+/// when there is more than one pose.
+pub fn render_with(
+    model: &Model,
+    poses: &[Pose<'_>],
+    title: &str,
+    bounds_: Option<([f64; 3], [f64; 3])>,
+    panel: (usize, usize),
+) -> Result<Rgb, ReduceError> {
+    let qs: Vec<&[f64]> = poses.iter().map(|p| p.q).collect();
+    let b = match bounds_ {
+        Some(b) => b,
+        None => bounds(model, &qs)?,
+    };
+    let ranges = view_ranges(b, panel)?;
+    let mut data = Data::<f64>::new(model);
+    let mut all = Vec::new();
+    for p in poses {
+        tauforge::reduce::check_len("pose", p.q, model.nq)?;
+        all.push((segments(model, &mut data, p.q), p.colour, p.dash));
+    }
+    let legend = poses.len() > 1;
+    let (pw, ph) = panel;
+    let h = TITLE_H + ph + if legend { LEGEND_H } else { 0 };
+    plots::draw(2 * pw, h, |root| {
+        root.fill(&WHITE).map_err(draw_error)?;
+        let (top, rest) = root.split_vertically(TITLE_H as i32);
+        top.draw_text(
+            title,
+            &text(16, BLACK, HPos::Center, VPos::Center),
+            (pw as i32, TITLE_H as i32 / 2),
+        )
+        .map_err(draw_error)?;
+        let (views, leg) = rest.split_vertically(ph as i32);
+        let (front, side) = views.split_horizontally(pw as i32);
+        view(&front, &all, 1, ranges, "front view (from +x)")?;
+        view(&side, &all, 0, ranges, "side view (from −y)")?;
+        if legend {
+            let entries: Vec<(&str, [u8; 3], Dash)> = poses.iter().map(|p| (p.label, p.colour, p.dash)).collect();
+            legend_row(&leg, &entries)?;
+        }
+        Ok(())
+    })
+    .map_err(ReduceError::Picture)
+}
+
+/// [`render_with`] at the mode-figure size ([`PANEL_W`] × [`PANEL_H`] per
+/// view), on the poses' own scale.
+pub fn render(model: &Model, poses: &[Pose<'_>], title: &str) -> Result<Rgb, ReduceError> {
+    render_with(model, poses, title, None, (PANEL_W, PANEL_H))
+}
+
+/// Subscript digits of `n` (`12` → `₁₂`).
+fn subscript(n: usize) -> String {
+    n.to_string()
+        .chars()
+        .map(|c| char::from_u32(0x2080 + c.to_digit(10).unwrap_or(0)).unwrap_or(c))
+        .collect()
+}
+
+/// The picture of mode `mode` (0-based) of the reduced controller `name`,
+/// with the caption line `command — reduced NAME, mode i`.
+pub fn mode_picture(
+    model: &Model,
+    red: &Reduction,
+    contacts: &[Contact],
+    mode: usize,
+    alpha: f64,
+    name: &str,
+    command: &str,
+) -> Result<Rgb, ReduceError> {
+    let [plus, minus] = mode_poses(model, red, contacts, mode, alpha)?;
+    let i = subscript(mode + 1);
+    let (lp, lm) = (format!("θ₀ + α·Ū{i}"), format!("θ₀ − α·Ū{i}"));
+    let poses = [
+        Pose {
+            q: &red.q0,
+            colour: GREY,
+            dash: Dash::Solid,
+            label: "θ₀ (nominal)",
+        },
+        Pose {
+            q: &plus,
+            colour: RED,
+            dash: Dash::Solid,
+            label: &lp,
+        },
+        Pose {
+            q: &minus,
+            colour: BLUE,
+            dash: Dash::Short,
+            label: &lm,
+        },
+    ];
+    let title = format!(
+        "reduced {name}: mode {} of {}, θ₀ ± α·Ū{i}, α = {alpha}, contacts held",
+        mode + 1,
+        red.k
+    );
+    let img = render(model, &poses, &title)?;
+    plots::captioned(&img, &format!("{command} — reduced {name}, mode {}", mode + 1)).map_err(ReduceError::Picture)
+}
+
+/// Writes the picture of mode `mode` (0-based, see [`mode_picture`]) as a
+/// PNG to `out`.
 pub fn write_mode_png<W: Write>(
     out: W,
     model: &Model,
@@ -183,21 +363,15 @@ pub fn write_mode_png<W: Write>(
     contacts: &[Contact],
     mode: usize,
     alpha: f64,
+    name: &str,
+    command: &str,
 ) -> Result<(), ReduceError> {
-    let [plus, minus] = mode_poses(model, red, contacts, mode, alpha)?;
-    let (w, h, px) = render(model, &[(&red.q0, GREY), (&plus, RED), (&minus, BLUE)])?;
-    let pic = |e: png::EncodingError| ReduceError::Picture(e.to_string());
-    let mut enc = png::Encoder::new(out, w as u32, h as u32);
-    enc.set_color(png::ColorType::Rgb);
-    enc.set_depth(png::BitDepth::Eight);
-    let mut writer = enc.write_header().map_err(pic)?;
-    writer.write_image_data(&px).map_err(pic)?;
-    writer.finish().map_err(pic)?;
-    Ok(())
+    let img = mode_picture(model, red, contacts, mode, alpha, name, command)?;
+    plots::encode_png(out, &img).map_err(ReduceError::Picture)
 }
 
-/// Writes `mode_1.png … mode_n.png` (`n = min(count, k)`) into `dir`;
-/// returns the paths.
+/// Writes `mode_1.png … mode_n.png` (`n = min(count, k)`) of the reduced
+/// controller `name` into `dir`; returns the paths.
 pub fn write_mode_pngs(
     dir: &Path,
     model: &Model,
@@ -205,13 +379,24 @@ pub fn write_mode_pngs(
     contacts: &[Contact],
     count: usize,
     alpha: f64,
+    name: &str,
+    command: &str,
 ) -> Result<Vec<PathBuf>, ReduceError> {
     std::fs::create_dir_all(dir).map_err(|e| ReduceError::Picture(format!("{}: {e}", dir.display())))?;
     let mut out = Vec::new();
     for i in 0..count.min(red.k) {
         let path = dir.join(format!("mode_{}.png", i + 1));
         let f = std::fs::File::create(&path).map_err(|e| ReduceError::Picture(format!("{}: {e}", path.display())))?;
-        write_mode_png(std::io::BufWriter::new(f), model, red, contacts, i, alpha)?;
+        write_mode_png(
+            std::io::BufWriter::new(f),
+            model,
+            red,
+            contacts,
+            i,
+            alpha,
+            name,
+            command,
+        )?;
         out.push(path);
     }
     Ok(out)
@@ -220,6 +405,7 @@ pub fn write_mode_pngs(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::plots::{decode_png, inked, CAPTION_H};
     use tauforge::control::linearize::{
         linearize, nominal_pose_on_ground, static_feedforward, Linearization, DEFAULT_EPSILON,
     };
@@ -253,20 +439,31 @@ mod tests {
         let dir = std::env::var_os("TAUFORGE_MODE_DIR")
             .map(PathBuf::from)
             .unwrap_or_else(|| std::env::temp_dir().join("tauforge-reduce-modes"));
-        let paths = write_mode_pngs(&dir, &model, &red, &contacts, 5, 0.3).unwrap();
+        let paths = write_mode_pngs(&dir, &model, &red, &contacts, 5, 0.3, "k5", "tauforge test").unwrap();
         println!("mode pictures: {paths:?}");
         assert_eq!(paths.len(), 5);
+        let (w, h) = (2 * PANEL_W, TITLE_H + PANEL_H + LEGEND_H + CAPTION_H);
         for (i, p) in paths.iter().enumerate() {
-            let dec = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(p).unwrap()));
-            let mut reader = dec.read_info().unwrap();
-            let mut img = vec![0; reader.output_buffer_size()];
-            let info = reader.next_frame(&mut img).unwrap();
-            assert_eq!((info.width as usize, info.height as usize), (2 * PANEL_W, PANEL_H));
-            let count = |c: [u8; 3]| img.chunks(3).filter(|x| *x == c).count();
+            let img = decode_png(&std::fs::read(p).unwrap());
+            assert_eq!((img.0, img.1), (w, h));
+            let count = |c: [u8; 3]| img.2.chunks(3).filter(|x| *x == c).count();
             let (r, b) = (count(RED), count(BLUE));
             println!("mode {}: {r} red, {b} blue pixels", i + 1);
             // Both displaced poses are visible (a mode moves the robot).
             assert!(r > 100 && b > 100, "mode {}: {r} red, {b} blue", i + 1);
+            // Title, axis labels of both views, legend and caption carry text.
+            assert!(inked(&img, (0, w), (0, TITLE_H)) > 200, "mode {}: no title", i + 1);
+            for x0 in [0, PANEL_W] {
+                assert!(
+                    inked(&img, (x0, x0 + 40), (TITLE_H + 40, TITLE_H + 400)) > 100,
+                    "no z labels"
+                );
+            }
+            assert!(
+                inked(&img, (0, w), (h - CAPTION_H - LEGEND_H, h - CAPTION_H)) > 200,
+                "no legend"
+            );
+            assert!(inked(&img, (0, w / 2), (h - CAPTION_H, h)) > 200, "no caption");
         }
         // ± poses keep the soles and differ from θ₀.
         let [p, m] = mode_poses(&model, &red, &contacts, 0, 0.3).unwrap();
@@ -275,5 +472,33 @@ mod tests {
         assert!(dp.norm() > 0.2 && dm.norm() > 0.2);
         assert!(mode_poses(&model, &red, &contacts, 5, 0.3).is_err());
         assert!(mode_poses(&model, &red, &contacts, 0, -1.0).is_err());
+    }
+
+    /// One scale in both directions: a pose's 1 m tall stick is as many
+    /// pixels as a 1 m wide one would be, and the plot box of the chart
+    /// is the one [`view_ranges`] assumes.
+    #[test]
+    fn figures_views_have_equal_scales() {
+        let b = ([-0.2, -0.3, 0.0], [0.2, 0.3, 1.5]);
+        let panel = (PANEL_W, PANEL_H);
+        let r = view_ranges(b, panel).unwrap();
+        let (bw, bh) = plot_box(panel);
+        let sx = bw / (r[0].1 - r[0].0);
+        let sz = bh / (r[2].1 - r[2].0);
+        assert!((sx - sz).abs() < 1e-9 * sx && (bw / (r[1].1 - r[1].0) - sz).abs() < 1e-9 * sz);
+        // The chart's plotting area is that box.
+        let img = plots::draw(PANEL_W, PANEL_H, |root| {
+            let (_, body) = root.split_vertically(SUBTITLE_H as i32);
+            let chart = ChartBuilder::on(&body)
+                .margin(MARGIN)
+                .x_label_area_size(X_LABELS)
+                .y_label_area_size(Y_LABELS)
+                .build_cartesian_2d(r[0].0..r[0].1, r[2].0..r[2].1)
+                .map_err(draw_error)?;
+            let (pw, ph) = chart.plotting_area().dim_in_pixel();
+            assert_eq!((pw as f64, ph as f64), (bw, bh));
+            Ok(())
+        });
+        assert!(img.is_ok());
     }
 }
