@@ -110,3 +110,48 @@ pub fn write_crate_figures(dir: &Path, g: &Generated, file: &str, command: &str)
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plots::{decode_png, inked, CAPTION_H};
+    use tauforge::config::Config;
+
+    /// humanoid38's config: one heatmap per pose and five modes of k5, two
+    /// of k2, each a PNG with its caption band and the cells / views drawn.
+    #[test]
+    fn crate_figures_heatmaps_and_modes_humanoid38() {
+        let file = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/humanoid38.toml");
+        let cfg = Config::from_toml_file(Path::new(file)).unwrap();
+        let g = cfg.generate().unwrap();
+        let dir = std::env::temp_dir().join(format!("tauforge-crate-figures-{}", std::process::id()));
+        write_crate_figures(&dir, &g, file, "tauforge generate examples/humanoid38.toml").unwrap();
+        let c = g.controller.as_ref().unwrap();
+        assert!(!c.schedule.entries.is_empty());
+        let states = state_names(&g.model);
+        assert_eq!(states.len(), g.model.nv);
+        assert_eq!(&states[..2], ["base x", "base y"]);
+        for e in &c.schedule.entries {
+            let img = decode_png(&std::fs::read(dir.join("heatmaps").join(format!("{}.png", e.pose))).unwrap());
+            let (w, h) = (img.0, img.1);
+            // Cells of 14 px for NU × NV entries, plus names, colour bar, caption.
+            assert!(w > g.model.nv * crate::heatmap::CELL + 150 && h > (g.model.nv - 6) * crate::heatmap::CELL + 150);
+            assert!(
+                inked(&img, (0, w / 2), (h - CAPTION_H, h)) > 300,
+                "{}: no caption",
+                e.pose
+            );
+            let strong = img.2.chunks(3).filter(|p| p[0] == 255 && p[1] < 60).count();
+            assert!(strong > 14 * 14, "{}: no saturated cells", e.pose);
+        }
+        for d in &c.reduced {
+            for i in 1..=d.controller.reduction.k.min(5) {
+                let p = dir.join("modes").join(&d.name).join(format!("mode_{i}.png"));
+                let img = decode_png(&std::fs::read(&p).unwrap());
+                assert_eq!(img.0, 2 * crate::figures::PANEL_W, "{}", p.display());
+            }
+            assert!(!dir.join("modes").join(&d.name).join("mode_6.png").exists());
+        }
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
