@@ -18,6 +18,36 @@
 //! Then `MᵀU = N` with orthogonal columns, i.e. `UᵀM` has orthogonal rows
 //! whose norms are the singular values, and `U` (r×r) holds the left
 //! singular vectors, completed to a full orthogonal basis.
+//!
+//! **Re-checked against faer** (scratch crate outside the repository,
+//! `cargo run --release`, rustc 1.95: faer 0.24.4 with
+//! `default-features = false, features = ["std", "linalg"]`, one thread;
+//! nalgebra 0.33.3; this crate). Singular values of 15 matrices — seeded
+//! Gaussian 40×40, 76×76, 100×60, 60×100; known spectra of cond 1e12 and
+//! 1e16 (40×40); columns graded 1…1e-12; rank 20 of 60×60 and 50 of
+//! 76×76; the padded rank-one block above; all-ones 3×5; a 76×76
+//! controllability matrix `[B, AB/‖A‖, A²B/‖A‖², …]` of a 38-DoF
+//! second-order model; a 38×38 Φ₀-like SPD of rank 26 — against one-sided
+//! Jacobi in double-double (≈ 106 bits) on the same input. Worst normwise
+//! error `max|σ̂ − σ|/σ₁`: this Jacobi 44 ε (53 ε with `U`), faer 33 ε,
+//! nalgebra without vectors 18 ε; nalgebra with vectors still fails
+//! (#1172 is not fixed in 0.33.3): on all-ones 3×5 an error of 0.17·σ₁ and
+//! `‖UΣVᵀ − M‖ = 0.61‖M‖`, on the padded block `7.0e-3‖M‖`. Every method
+//! (nalgebra with vectors included) finds the reference rank at
+//! `max(r, c)·ε·σ₁` in every case. Relative errors over `σ ≥ 1e-8·σ₁` are
+//! alike on unstructured input (cond 1e12: 5.1e-10 here, 1.3e-10 faer,
+//! 5.8e-11 nalgebra, all at the normwise bound), but Jacobi keeps its
+//! relative accuracy on graded and Krylov-type input: 1.2e-14 on the
+//! controllability matrix against 2.7e-12 (faer) and 3.6e-12 (nalgebra),
+//! 1.5e-15 on the smallest σ of the graded one against 2.2e-14 (faer).
+//! Time (best of 5, one thread, shared machine): 76×76 values 3.1–3.7 ms
+//! here, 0.35–0.50 ms faer, 0.30–0.42 ms nalgebra; with vectors 4.0–4.4 ms
+//! against 0.61–0.89 ms (faer); 38×38 0.58 against 0.09 ms. So this
+//! Jacobi SVD stays: as correct as faer on every case, more accurate on the
+//! staircase's Krylov blocks, milliseconds in an offline design, and no new
+//! dependency (faer 0.24 also needs rustc ≥ 1.84, above the workspace's
+//! 1.80). Should an SVD ever dominate design time, faer is the
+//! replacement; nalgebra's SVD with vectors is not.
 
 use super::{check_finite, LinalgError};
 use nalgebra::DMatrix;
