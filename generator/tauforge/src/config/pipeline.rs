@@ -149,7 +149,7 @@ impl Config {
     /// For the CLI: writes a complete crate into `dir` (Cargo.toml, src/,
     /// tests/ and, with a controller, controller.json), each file only if
     /// its content changed. The figures (gain heatmaps, reduced modes) are
-    /// `tauforge_sim::figures::write_crate_figures`'s, so that this crate
+    /// `tauforge_sim::crate_figures::write_crate_figures`'s, so that this crate
     /// needs no image library.
     pub fn write_crate(&self, dir: &Path) -> Result<Generated, GenerateError> {
         let g = self.generate()?;
