@@ -33,7 +33,7 @@ use tauforge::reduce::ReduceError;
 pub const PANEL_W: usize = 360;
 /// Height of one view of a mode figure (pixels).
 pub const PANEL_H: usize = 480;
-/// Size of one view in a frame strip ([`crate::plots::strip`]).
+/// Size of one view in a frame strip ([`strip`]).
 pub const STRIP_PANEL: (usize, usize) = (260, 400);
 /// Height of the legend row under the views (pixels).
 pub const LEGEND_H: usize = 26;
@@ -400,6 +400,27 @@ pub fn write_mode_pngs(
         out.push(path);
     }
     Ok(out)
+}
+
+/// Stick figures of `frames` ((time, pose)), one front + side pair each,
+/// side by side on one common scale, under the title `title`.
+pub fn strip(model: &Model, frames: &[(f64, &[f64])], title: &str) -> Result<Rgb, String> {
+    let qs: Vec<&[f64]> = frames.iter().map(|f| f.1).collect();
+    let bounds = bounds(model, &qs).map_err(|e| e.to_string())?;
+    let mut pics = Vec::new();
+    for (t, q) in frames {
+        let pose = Pose {
+            q,
+            colour: [40, 40, 40],
+            dash: Dash::Solid,
+            label: "",
+        };
+        pics.push(
+            render_with(model, &[pose], &format!("t = {t:.2} s"), Some(bounds), STRIP_PANEL)
+                .map_err(|e| e.to_string())?,
+        );
+    }
+    plots::titled(&plots::side_by_side(&pics)?, title)
 }
 
 #[cfg(test)]

@@ -1,8 +1,8 @@
 //! The benchmark's pictures, drawn with `plotters` (bitmap backend) and
 //! written as PNGs: line plots of time series (CoM error against time, as
-//! in Mason 2014 Figs. 2–4; joint errors and torques, as Fig. 3) and
-//! stick-figure frame strips of a push (the [`crate::figures`] front +
-//! side views, one pair per frame). Every plot has a title, axes with
+//! in Mason 2014 Figs. 2–4; joint errors and torques, as Fig. 3), and the
+//! drawing primitives the stick figures of `crate::figures` (mode
+//! pictures, frame strips of a push) are made of. Every plot has a title, axes with
 //! their quantities and units, a legend beside the plot when it has more
 //! than one series, and a caption line naming the command that made it.
 //!
@@ -20,7 +20,6 @@ use plotters::style::FontStyle;
 use std::io::Write;
 use std::path::Path;
 use std::sync::OnceLock;
-use tauforge::model::Model;
 
 /// An RGB image: width, height and the row-major pixels, 3 bytes each.
 pub type Rgb = (usize, usize, Vec<u8>);
@@ -450,33 +449,6 @@ pub fn stacked_plots(
         Ok(())
     })?;
     Ok((img, ranges))
-}
-
-/// Stick figures of `frames` ((time, pose)), one front + side pair each,
-/// side by side on one common scale, under the title `title`.
-pub fn strip(model: &Model, frames: &[(f64, &[f64])], title: &str) -> Result<Rgb, String> {
-    let qs: Vec<&[f64]> = frames.iter().map(|f| f.1).collect();
-    let bounds = crate::figures::bounds(model, &qs).map_err(|e| e.to_string())?;
-    let mut pics = Vec::new();
-    for (t, q) in frames {
-        let pose = crate::figures::Pose {
-            q,
-            colour: [40, 40, 40],
-            dash: Dash::Solid,
-            label: "",
-        };
-        pics.push(
-            crate::figures::render_with(
-                model,
-                &[pose],
-                &format!("t = {t:.2} s"),
-                Some(bounds),
-                crate::figures::STRIP_PANEL,
-            )
-            .map_err(|e| e.to_string())?,
-        );
-    }
-    titled(&side_by_side(&pics)?, title)
 }
 
 /// Puts images of the same height side by side.
