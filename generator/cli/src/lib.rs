@@ -67,7 +67,7 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Emit a no_std crate for a robot: Cargo.toml, src/ and tests/equivalence.rs.
+    /// Emit a no_std crate for a robot: Cargo.toml and src/ (self-contained) and the companion equivalence/ with its tests.
     Generate {
         /// A URDF (with defaults) or a TOML config naming one.
         input: PathBuf,

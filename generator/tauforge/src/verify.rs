@@ -6,9 +6,10 @@
 //! [`Tally`] counts compared values, zero-sign differences and mismatches;
 //! anything else fails.
 //!
-//! The emitted crate's `tests/equivalence.rs` uses this module through its
-//! `tauforge` dev-dependency, with [`Spec::from_manifest`] reading the
-//! robot it was generated from out of its own `Cargo.toml`.
+//! An emitted crate's tests (`equivalence/tests/equivalence.rs` of its
+//! companion crate) use this module through the companion's `tauforge`
+//! dev-dependency, with [`Spec::from_manifest`] reading the robot it was
+//! generated from out of the companion's `Cargo.toml`.
 
 use crate::model::urdf::{load, LoadOptions};
 use crate::model::Model;
@@ -237,6 +238,32 @@ impl Spec {
         };
         load(&self.urdf, &opts).map_err(|e| e.to_string())
     }
+}
+
+/// Checks that `crate_dir/tauforge-runtime/` (the copy of the runtime an
+/// emitted crate with a controller builds with) is file for file the
+/// runtime this engine was built with, which the companion `equivalence/`
+/// compiles the crate against: otherwise its tests would not test the code
+/// a firmware runs. The error names the first file that differs.
+pub fn check_vendored_runtime(crate_dir: &Path) -> Result<(), String> {
+    let dir = crate_dir.join("tauforge-runtime");
+    let expected = crate::emit::krate::vendored_runtime().map_err(|e| e.to_string())?;
+    for (path, text) in &expected {
+        let file = dir.join(path);
+        match std::fs::read_to_string(&file) {
+            Ok(found) if found == *text => {}
+            Ok(_) => {
+                return Err(format!(
+                    "{}: differs from the runtime of the engine these tests use (tauforge {}): regenerate the crate \
+                     with this engine, or point equivalence/Cargo.toml at the tauforge checkout that generated it",
+                    file.display(),
+                    crate::emit::module::VERSION
+                ))
+            }
+            Err(e) => return Err(format!("{}: {e}", file.display())),
+        }
+    }
+    Ok(())
 }
 
 /// Seeded random states (q, v, a) in f64: base position and joints in
