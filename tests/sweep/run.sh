@@ -48,7 +48,7 @@ while [ $# -gt 0 ]; do
 done
 
 # One target directory for the generator and every emitted crate, so the
-# engine (their dev-dependency) compiles once.
+# engine (their companions' dev-dependency) compiles once.
 # SWEEP_TARGET_DIR overrides it (e.g. to share tests/emitted.sh's engine build).
 export CARGO_TARGET_DIR="${SWEEP_TARGET_DIR:-$ROOT/target/sweep}"
 case "$BASE_OVERRIDE" in ""|floating|fixed) ;; *) echo "sweep: --base floating|fixed" >&2; exit 2 ;; esac
@@ -153,10 +153,10 @@ while IFS=$'\t' read -r path base lenient ci expect note <&3; do
         nv="$(sed -n 's/^generated .*, nv \([0-9]*\),.*/\1/p' "$glog" | head -1)"
         ops="$(awk '$1 == "inverse_dynamics" && $3 == "ops" {print $2; exit}' "$glog")"
         warns=$(grep -c '^warning: ' "$glog")
-        # The emitted crate is standalone: give it the workspace's lock file so
-        # it builds the engine with the very dependency versions the workspace uses.
-        [ -f "$dir/Cargo.lock" ] || cp "$ROOT/Cargo.lock" "$dir/Cargo.lock"
-        (cd "$dir" && TAUFORGE_SAMPLES="$SAMPLES" timeout 1800 cargo test --release) < /dev/null > "$tlog" 2>&1
+        # The tests are the crate's companion equivalence/ (generate gives it the
+        # workspace's lock file: the engine builds with the workspace's versions).
+        TAUFORGE_SAMPLES="$SAMPLES" timeout 1800 cargo test --release --manifest-path "$dir/equivalence/Cargo.toml" \
+            < /dev/null > "$tlog" 2>&1
         trc=$?
         if [ $trc -eq 0 ] && grep -q "equivalence_with_the_engine ... ok" "$tlog"; then
             outcome="pass"
