@@ -16,7 +16,7 @@ export EXAMPLE_ROBOT_DATA
 echo "EXAMPLE_ROBOT_DATA=$EXAMPLE_ROBOT_DATA"
 
 echo "== cargo test (release) =="
-cargo test --workspace --release
+cargo test --workspace --release --no-fail-fast
 
 echo "== emitted crates: equivalence tests =="
 bash tests/emitted.sh

@@ -40,6 +40,7 @@ const RUNTIME_MANIFEST: &str = include_str!("../../../../runtime/Cargo.toml");
 /// here).
 pub const RUNTIME_SOURCES: &[(&str, &str)] = &[
     ("src/lib.rs", include_str!("../../../../runtime/src/lib.rs")),
+    ("src/rotation.rs", include_str!("../../../../runtime/src/rotation.rs")),
     ("src/scalar.rs", include_str!("../../../../runtime/src/scalar.rs")),
     ("src/control.rs", include_str!("../../../../runtime/src/control.rs")),
     (
