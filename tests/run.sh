@@ -27,6 +27,9 @@ bash tests/oracle/run.sh --controller target/emitted/*/controller.json
 echo "== boards: Cortex-M4F (f32) and Cortex-M7 (f64) under QEMU =="
 bash targets/ci.sh
 
+echo "== boards: instructions, stack and memory of one tick (regression bound 2 %) =="
+bash targets/tick-cost.sh
+
 echo "== Pinocchio oracle =="
 bash tests/oracle/run.sh
 
