@@ -158,18 +158,21 @@ for robot in "${robots[@]}"; do
         begin="$(sym_addr "$elf" tf_mark_begin)"
         end="$(sym_addr "$elf" tf_mark_end)"
         [[ -n "$begin" && -n "$end" ]] || die "$elf has no tf_mark_begin/tf_mark_end"
+        # The law's K·x (apply_law, when kept out of line) is counted apart.
+        range="$("$NM" --print-size --radix=d "$elf" | awk '$3 ~ /^[tT]$/ && $4 ~ /apply_law/ { printf ",range=0x%x-0x%x", $1, $1 + $2; exit }')"
         read -r -a qemu <<<"$(runner "$TARGETS_DIR/$board")"
         run="$OUT/runs/$robot-$board"
-        timeout 300 "${qemu[@]}" "$elf" -plugin "$PLUGIN,begin=$begin,end=$end,out=$run.counts" \
+        timeout 300 "${qemu[@]}" "$elf" -plugin "$PLUGIN,begin=$begin,end=$end,out=$run.counts$range" \
             </dev/null >"$run.out" || die "QEMU run failed ($robot, $board): see $run.out"
         [[ "$(tail -n1 "$run.out")" == done ]] || die "$run.out does not end with done"
         n_ticks="$(grep -c '^tick ' "$run.out")"
         n_counts="$(wc -l <"$run.counts")"
         [[ "$n_ticks" -eq "$n_counts" ]] || die "$n_ticks tick lines but $n_counts counts ($run.*)"
-        # One row per call: robot board scalar kind case status stack instructions.
+        # One row per call: robot board scalar kind case status stack
+        # instructions multiply-adds instructions-in-apply_law.
         paste -d' ' <(grep '^tick ' "$run.out") "$run.counts" | awk -v r="$robot" -v b="$board" -v s="$scalar" '
-            $2 == "empty" { base = $6; next }
-            { printf "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%d\n", r, b, s, $2, $3, $4, $5, $6 - base }' >>"$results"
+            $2 == "empty" { base = $7; next }
+            { printf "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%d\t%d\t%s\n", r, b, s, $2, $3, $4, $5, $7 - base, $6, ($8 == "" ? "-" : $8) }' >>"$results"
         # Memory: sections of the whole firmware, and per kind its tick
         # function (code inlined into it) and the constants it reads.
         "$SIZE" -A "$elf" | awk -v r="$robot" -v b="$board" '
@@ -186,22 +189,23 @@ sort -t$'\t' -k1,1 -k2,2 -k4,4 -k8,8n "$results" | awk -F'\t' '
     function flush() {
         if (key == "") return
         m = (n % 2) ? v[(n + 1) / 2] : int((v[n / 2] + v[n / 2 + 1]) / 2)
-        printf "%s\t%d\t%d\t%d\t%d\n", key, n, m, v[n], st
+        printf "%s\t%d\t%d\t%d\t%d\t%s\n", key, n, m, v[n], st, (macs > 0 && law != "") ? sprintf("%.2f", law / macs) : "–"
     }
     { k = $1 "\t" $2 "\t" $3 "\t" $4
-      if (k != key) { flush(); key = k; n = 0; st = 0 }
-      v[++n] = $8; if ($7 > st) st = $7 }
+      if (k != key) { flush(); key = k; n = 0; st = 0; macs = 0; law = "" }
+      v[++n] = $8; if ($7 > st) st = $7
+      if ($4 == "lqr" && $9 > 0 && $10 != "-") { macs += $9; law += $10 } }
     END { flush() }' >"$summary"
 
 # The table (markdown).
 table="$OUT/table.md"
 {
-    echo "| robot | board | scalar | kind | calls | instructions, median | worst | stack, worst (B) | code (B) | constants (B) |"
-    echo "|---|---|---|---|---:|---:|---:|---:|---:|---:|"
+    echo "| robot | board | scalar | kind | calls | instructions, median | worst | K·x: instructions per multiply-add | stack, worst (B) | code (B) | constants (B) |"
+    echo "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|"
     awk -F'\t' 'NR == FNR { if ($3 == "code") code[$1 "\t" $2 "\t" $4] = $5; if ($3 == "data") data[$1 "\t" $2 "\t" $4] = $5; next }
         { k = $1 "\t" $2 "\t" $4; c = (k in code) ? code[k] : "–"; d = (k in data) ? data[k] : "–"
           if ($4 == "lqr+inverse_dynamics") d = data[$1 "\t" $2 "\tlqr"]
-          printf "| %s | %s | %s | %s | %d | %d | %d | %d | %s | %s |\n", $1, $2, $3, $4, $5, $6, $7, $8, c, d }' \
+          printf "| %s | %s | %s | %s | %d | %d | %d | %s | %d | %s | %s |\n", $1, $2, $3, $4, $5, $6, $7, $9, $8, c, d }' \
         "$memory" "$summary"
     echo
     echo "| robot | board | .text (B) | .rodata (B) | flash = .text + .rodata (B) | static RAM = .data + .bss (B) |"

@@ -6,10 +6,48 @@ use super::lookup::{check_entry_lengths, check_table, lookup, GainEntry};
 use super::real::{all_finite, Real};
 use super::{check_len, dims, Coord, Status, TickError};
 
+/// Multiply-adds per pass of [`dot_from`]'s loop.
+const UNROLL: usize = 8;
+
+/// `acc + k[0]·x[0] + k[1]·x[1] + …` over the shorter slice, added one
+/// product at a time from left to right: the order of the plain loop
+/// `for c { acc = acc + k[c]·x[c] }`, so the bits do not depend on the
+/// unrolling. The loop runs [`UNROLL`] columns a pass, so that a board pays
+/// mostly for the arithmetic: on the Cortex-M7 the operands come in block
+/// loads (`vldmia`) and each product goes into a non-fused
+/// multiply-accumulate (`vmla.f64`, whose product is rounded before the
+/// add: the bits of a multiply, then an add).
+#[inline(always)]
+fn dot_from<T: Real>(mut acc: T, k: &[T], x: &[T]) -> T {
+    let n = k.len().min(x.len());
+    let (k, x) = (k.get(..n).unwrap_or(&[]), x.get(..n).unwrap_or(&[]));
+    let (kc, xc) = (k.chunks_exact(UNROLL), x.chunks_exact(UNROLL));
+    let (kr, xr) = (kc.remainder(), xc.remainder());
+    for (a, b) in kc.zip(xc) {
+        if let (Ok(a), Ok(b)) = (<&[T; UNROLL]>::try_from(a), <&[T; UNROLL]>::try_from(b)) {
+            acc = acc + a[0] * b[0];
+            acc = acc + a[1] * b[1];
+            acc = acc + a[2] * b[2];
+            acc = acc + a[3] * b[3];
+            acc = acc + a[4] * b[4];
+            acc = acc + a[5] * b[5];
+            acc = acc + a[6] * b[6];
+            acc = acc + a[7] * b[7];
+        }
+    }
+    for (p, y) in kr.iter().zip(xr) {
+        acc = acc + *p * *y;
+    }
+    acc
+}
+
 /// Rows of τ₀ − K·x into `tau` (`blend = None`), or blended into it as
 /// `tau[r] = (1 − w)·tau[r] + w·(τ₀ − K·x)[r]` (`blend = Some(w)`).
-/// x = [dtheta; v]; lengths were checked by the caller (a mismatch would
-/// only shorten the zips, never panic).
+/// x = [dtheta; v]; each row of K·x is one sum from left to right, first
+/// over the Δθ half, then over the v half (Mason et al.'s τ = τ₀ − K·x;
+/// the order of the iterator over the chained x this replaces). Lengths
+/// were checked by the caller (a mismatch would only shorten the sums,
+/// never panic).
 fn apply_law<T: Real>(e: &GainEntry<'_, T>, dtheta: &[T], v: &[T], width: usize, tau: &mut [T], blend: Option<T>) {
     let put = |t: &mut T, tk: T| {
         *t = match blend {
@@ -24,12 +62,10 @@ fn apply_law<T: Real>(e: &GainEntry<'_, T>, dtheta: &[T], v: &[T], width: usize,
         }
         return;
     }
+    let nd = dtheta.len().min(width);
     for ((t, t0), row) in tau.iter_mut().zip(e.tau0).zip(e.k.chunks_exact(width)) {
-        let mut acc = T::zero();
-        for (kc, xc) in row.iter().zip(dtheta.iter().chain(v)) {
-            acc = acc + *kc * *xc;
-        }
-        put(t, *t0 - acc);
+        let (kd, kv) = row.split_at(nd);
+        put(t, *t0 - dot_from(dot_from(T::zero(), kd, dtheta), kv, v));
     }
 }
 
@@ -351,6 +387,64 @@ mod tests {
                 assert_eq!(t.to_bits(), (d.tau0[row] - acc).to_bits());
             }
             assert_eq!(bits(&tau), bits(&plain(&table[0], &q, &v)));
+        }
+    }
+
+    /// The law's blocked K·x against the plain loop over the chained x,
+    /// τ₀ − Σ_c K[r][c]·x[c] from c = 0 up (the loop it replaced), bit for
+    /// bit, in f64 and f32, on widths that leave every remainder of the
+    /// unrolled loop (NV = 1 + 6 … 6 + 16: Δθ and v halves of 7 to 22).
+    #[test]
+    fn law_blocked_sum_is_the_plain_left_to_right_sum() {
+        fn check<T: Real + core::fmt::Debug>(
+            rng: &mut Rng,
+            joints: usize,
+            of: impl Fn(f64) -> T,
+            bits: impl Fn(T) -> u64,
+        ) {
+            let mut layout = std::vec![Coord::FreeFlyer];
+            layout.extend(core::iter::repeat_n(Coord::Scalar, joints));
+            let (nq, nv, nu) = (7 + joints, 6 + joints, joints);
+            let w = 2 * nv;
+            let mut q0: Vec<T> = std::vec![of(0.0); nq];
+            q0[6] = of(1.0);
+            let tau0: Vec<T> = (0..nu).map(|_| of(rng.range(-5.0, 5.0))).collect();
+            let k: Vec<T> = (0..nu * w).map(|_| of(rng.range(-20.0, 20.0))).collect();
+            let e = GainEntry {
+                set: 0,
+                schedule: of(0.0),
+                q0: &q0,
+                tau0: &tau0,
+                k: &k,
+            };
+            let q: Vec<T> = (0..nq)
+                .map(|i| {
+                    if i == 6 {
+                        of(1.0)
+                    } else if (3..6).contains(&i) {
+                        of(0.0)
+                    } else {
+                        of(rng.range(-1.0, 1.0))
+                    }
+                })
+                .collect();
+            let v: Vec<T> = (0..nv).map(|_| of(rng.range(-1.0, 1.0))).collect();
+            let mut tau = std::vec![of(0.0); nu];
+            law(&e, &layout, &q, &v, &mut std::vec![of(0.0); nv], &mut tau).unwrap();
+            let mut dth = std::vec![of(0.0); nv];
+            difference(&layout, &q0, &q, &mut dth).unwrap();
+            for r in 0..nu {
+                let mut acc = T::zero();
+                for (kc, xc) in k[r * w..r * w + w].iter().zip(dth.iter().chain(&v)) {
+                    acc = acc + *kc * *xc;
+                }
+                assert_eq!(bits(tau[r]), bits(tau0[r] - acc), "joints {joints}, row {r}");
+            }
+        }
+        let mut rng = Rng::new(10);
+        for joints in 1..=16 {
+            check(&mut rng, joints, |x| x, f64::to_bits);
+            check(&mut rng, joints, |x| x as f32, |x: f32| x.to_bits() as u64);
         }
     }
 

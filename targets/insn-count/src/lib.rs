@@ -11,7 +11,9 @@
 //!
 //! Arguments (`-plugin libtauforge_insn_count.so,begin=0x…,end=0x…,out=FILE`):
 //! `begin`, `end`: the markers' entry addresses (the ELF symbol values with
-//! the Thumb bit cleared); `out`: the file to write.
+//! the Thumb bit cleared); `out`: the file to write. With
+//! `range=0xSTART-0xEND` (one function's address range) each line gets a
+//! second number: the instructions of that pair executed inside the range.
 //!
 //! A count includes the begin marker's own instructions and the call of the
 //! end marker; the firmware measures an empty pair once and the script
@@ -37,35 +39,55 @@ pub static qemu_plugin_version: c_int = QEMU_PLUGIN_VERSION as c_int;
 /// into this word, emitted by QEMU into the translated code; the boards are
 /// single-core, so it is exact.
 static mut COUNT: u64 = 0;
+/// Instructions executed inside `range` so far.
+static mut IN_RANGE: u64 = 0;
+static RANGE: Mutex<Option<(u64, u64)>> = Mutex::new(None);
+/// IN_RANGE at the last begin marker.
+static STARTED_IN: AtomicU64 = AtomicU64::new(0);
 static BEGIN: AtomicU64 = AtomicU64::new(u64::MAX);
 static END: AtomicU64 = AtomicU64::new(u64::MAX);
 /// COUNT at the last begin marker.
 static STARTED: AtomicU64 = AtomicU64::new(0);
 static OUT: Mutex<Option<File>> = Mutex::new(None);
 
-fn count() -> u64 {
-    // SAFETY: a read of the counter word; QEMU runs the one vCPU's code and
+fn count() -> (u64, u64) {
+    // SAFETY: reads of the counter words; QEMU runs the one vCPU's code and
     // these callbacks on the same thread.
-    unsafe { core::ptr::addr_of!(COUNT).read_volatile() }
+    unsafe {
+        (
+            core::ptr::addr_of!(COUNT).read_volatile(),
+            core::ptr::addr_of!(IN_RANGE).read_volatile(),
+        )
+    }
 }
 
 unsafe extern "C" fn on_begin(_vcpu: c_uint, _data: *mut c_void) {
-    STARTED.store(count(), Ordering::Relaxed);
+    let (n, r) = count();
+    STARTED.store(n, Ordering::Relaxed);
+    STARTED_IN.store(r, Ordering::Relaxed);
 }
 
 unsafe extern "C" fn on_end(_vcpu: c_uint, _data: *mut c_void) {
-    let n = count().wrapping_sub(STARTED.load(Ordering::Relaxed));
+    let (n, r) = count();
+    let n = n.wrapping_sub(STARTED.load(Ordering::Relaxed));
+    let r = r.wrapping_sub(STARTED_IN.load(Ordering::Relaxed));
+    let ranged = RANGE.lock().map(|g| g.is_some()).unwrap_or(false);
     if let Ok(mut out) = OUT.lock() {
         if let Some(f) = out.as_mut() {
             // One line per pair, written at once: the firmware may end QEMU
             // (semihosting exit) right after.
-            let _ = writeln!(f, "{n}");
+            let _ = if ranged {
+                writeln!(f, "{n} {r}")
+            } else {
+                writeln!(f, "{n}")
+            };
         }
     }
 }
 
 unsafe extern "C" fn on_translate(_id: qemu_plugin_id_t, tb: *mut qemu_plugin_tb) {
     let (begin, end) = (BEGIN.load(Ordering::Relaxed), END.load(Ordering::Relaxed));
+    let range = RANGE.lock().ok().and_then(|g| *g);
     for i in 0..qemu_plugin_tb_n_insns(tb) {
         let insn = qemu_plugin_tb_get_insn(tb, i);
         qemu_plugin_register_vcpu_insn_exec_inline(
@@ -75,6 +97,14 @@ unsafe extern "C" fn on_translate(_id: qemu_plugin_id_t, tb: *mut qemu_plugin_tb
             1,
         );
         let va = qemu_plugin_insn_vaddr(insn);
+        if range.is_some_and(|(lo, hi)| (lo..hi).contains(&va)) {
+            qemu_plugin_register_vcpu_insn_exec_inline(
+                insn,
+                qemu_plugin_op::QEMU_PLUGIN_INLINE_ADD_U64,
+                core::ptr::addr_of_mut!(IN_RANGE).cast(),
+                1,
+            );
+        }
         let cb: unsafe extern "C" fn(c_uint, *mut c_void) = if va == begin {
             on_begin
         } else if va == end {
@@ -124,6 +154,19 @@ pub unsafe extern "C" fn qemu_plugin_install(
             "end" => &END,
             "out" => {
                 out = Some(value.to_string());
+                continue;
+            }
+            "range" => {
+                let parsed = value
+                    .split_once('-')
+                    .and_then(|(a, b)| Some((parse_addr(a)?, parse_addr(b)?)));
+                match parsed {
+                    Some(r) => *RANGE.lock().unwrap_or_else(|e| e.into_inner()) = Some(r),
+                    None => {
+                        say(&format!("tauforge-insn-count: range={value}: expected 0xSTART-0xEND\n"));
+                        return 1;
+                    }
+                }
                 continue;
             }
             _ => {

@@ -6,8 +6,11 @@
 //! of docs/boards.md. For each measured call the firmware prints one line
 //!
 //! ```text
-//! tick KIND CASE STATUS STACK_BYTES
+//! tick KIND CASE STATUS STACK_BYTES MULTIPLY_ADDS
 //! ```
+//!
+//! (MULTIPLY_ADDS: those of K·x in a scheduled-LQR tick, NU·2NV per table
+//! entry it evaluates; 0 for the other kinds).
 //!
 //! in the order of the marker pairs, so the plugin's k-th count belongs to
 //! the k-th `tick` line (the first pair is the empty call the script
@@ -217,7 +220,7 @@ impl Host {
         }
     }
 
-    fn tick(&mut self, kind: &str, case: usize, (status, stack): (u32, usize)) {
+    fn tick(&mut self, kind: &str, case: usize, (status, stack): (u32, usize), macs: usize) {
         self.bytes(b"tick ");
         self.bytes(kind.as_bytes());
         self.bytes(b" ");
@@ -226,6 +229,8 @@ impl Host {
         self.dec(status as usize);
         self.bytes(b" ");
         self.dec(stack);
+        self.bytes(b" ");
+        self.dec(macs);
         self.bytes(b"\n");
     }
 
@@ -241,14 +246,15 @@ impl Host {
 /// The controller states of `table` (inputs.rs: four per entry, below,
 /// near, above and inside its set's schedule range; no faults), with a
 /// from the sample generator.
-fn controller_states<const N: usize>(
-    table: &[tauforge_runtime::control::GainEntry<'static, Real>; N],
+fn controller_states(
+    table: &[tauforge_runtime::control::GainEntry<'static, Real>],
     mut each: impl FnMut(usize, &State),
 ) {
     let mut rng = inputs::XorShift64::new(inputs::CONTROLLER_SEED);
     let mut arng = inputs::XorShift64::new(inputs::SEED);
-    for k in 0..N * inputs::CONTROLLER_PER_ENTRY {
-        let (e, kind, _) = inputs::controller_case(k, N);
+    let n = table.len();
+    for k in 0..n * inputs::CONTROLLER_PER_ENTRY {
+        let (e, kind, _) = inputs::controller_case(k, n);
         let Some(entry) = table.get(e) else { break };
         let (mut lo, mut hi) = (entry.schedule, entry.schedule);
         for x in table.iter().filter(|x| x.set == entry.set) {
@@ -277,6 +283,17 @@ fn controller_states<const N: usize>(
         );
         each(k, &s);
     }
+}
+
+/// Multiply-adds of K·x in one scheduled-LQR tick at `s`: NU·2NV per
+/// entry the lookup selects (two when it blends).
+fn multiply_adds(table: &[tauforge_runtime::control::GainEntry<'static, Real>], s: &State) -> usize {
+    let entries = match tauforge_runtime::control::lookup(table, s.set, s.schedule) {
+        Ok(b) if b.w == 0.0 => 1,
+        Ok(_) => 2,
+        Err(_) => 0,
+    };
+    entries * NU * 2 * NV
 }
 
 fn table_scalars(table: &[tauforge_runtime::control::GainEntry<'static, Real>]) -> usize {
@@ -309,7 +326,7 @@ fn main() -> ! {
         v: [0.0; NV],
         a: [0.0; NV],
     };
-    host.tick("empty", 0, measure(tick_empty, &blank, &mut out));
+    host.tick("empty", 0, measure(tick_empty, &blank, &mut out), 0);
 
     let kinds: [(&str, Tick); 5] = [
         ("lqr", tick_lqr),
@@ -319,13 +336,19 @@ fn main() -> ! {
         ("lqr-momentum", tick_lqr_momentum),
     ];
     for (name, f) in kinds {
-        if name == "lqr-momentum" {
-            controller_states(&momentum::controller::TABLE, |k, s| {
-                host.tick(name, k, measure(f, s, &mut out))
-            });
+        let table: &[_] = if name == "lqr-momentum" {
+            &momentum::controller::TABLE
         } else {
-            controller_states(&controller::TABLE, |k, s| host.tick(name, k, measure(f, s, &mut out)));
-        }
+            &controller::TABLE
+        };
+        controller_states(table, |k, s| {
+            let macs = if name.starts_with("lqr") {
+                multiply_adds(table, s)
+            } else {
+                0
+            };
+            host.tick(name, k, measure(f, s, &mut out), macs)
+        });
     }
     let mut rng = inputs::XorShift64::new(inputs::SEED);
     for k in 0..inputs::SAMPLES {
@@ -337,7 +360,7 @@ fn main() -> ! {
             a: [0.0; NV],
         };
         Real::fill(&mut rng, FLOATING_BASE, &mut s.q, &mut s.v, &mut s.a);
-        host.tick("inverse_dynamics", k, measure(tick_inverse_dynamics, &s, &mut out));
+        host.tick("inverse_dynamics", k, measure(tick_inverse_dynamics, &s, &mut out), 0);
     }
 
     host.data("lqr", table_scalars(&controller::TABLE));
