@@ -6,48 +6,69 @@ use super::lookup::{check_entry_lengths, check_table, lookup, GainEntry};
 use super::real::{all_finite, Real};
 use super::{check_len, dims, Coord, Status, TickError};
 
-/// Multiply-adds per pass of [`dot_from`]'s loop.
-const UNROLL: usize = 8;
+/// Columns per pass of [`dot2_from`]'s loop.
+const BLOCK: usize = 4;
 
 /// `acc + k[0]·x[0] + k[1]·x[1] + …` over the shorter slice, added one
-/// product at a time from left to right: the order of the plain loop
-/// `for c { acc = acc + k[c]·x[c] }`, so the bits do not depend on the
-/// unrolling. The loop runs [`UNROLL`] columns a pass, so that a board pays
-/// mostly for the arithmetic: on the Cortex-M7 the operands come in block
-/// loads (`vldmia`) and each product goes into a non-fused
-/// multiply-accumulate (`vmla.f64`, whose product is rounded before the
-/// add: the bits of a multiply, then an add).
+/// product at a time from left to right: the order of the plain loop over
+/// the row, which fixes the bits.
 #[inline(always)]
 fn dot_from<T: Real>(mut acc: T, k: &[T], x: &[T]) -> T {
-    let n = k.len().min(x.len());
-    let (k, x) = (k.get(..n).unwrap_or(&[]), x.get(..n).unwrap_or(&[]));
-    let (kc, xc) = (k.chunks_exact(UNROLL), x.chunks_exact(UNROLL));
-    let (kr, xr) = (kc.remainder(), xc.remainder());
-    for (a, b) in kc.zip(xc) {
-        if let (Ok(a), Ok(b)) = (<&[T; UNROLL]>::try_from(a), <&[T; UNROLL]>::try_from(b)) {
-            acc = acc + a[0] * b[0];
-            acc = acc + a[1] * b[1];
-            acc = acc + a[2] * b[2];
-            acc = acc + a[3] * b[3];
-            acc = acc + a[4] * b[4];
-            acc = acc + a[5] * b[5];
-            acc = acc + a[6] * b[6];
-            acc = acc + a[7] * b[7];
-        }
-    }
-    for (p, y) in kr.iter().zip(xr) {
-        acc = acc + *p * *y;
+    for (a, b) in k.iter().zip(x) {
+        acc = acc + *a * *b;
     }
     acc
+}
+
+/// [`dot_from`] for two rows at once, `(acc0 + k0·x, acc1 + k1·x)` over the
+/// shortest slice. Each row keeps its own accumulator and adds its
+/// products from left to right exactly as [`dot_from`] does (the same
+/// bits); only the two rows are interleaved. Each load of `x` serves both
+/// rows and the loop runs [`BLOCK`] columns a pass, so that a board pays
+/// mostly for the arithmetic: on the Cortex-M7 each product goes into a
+/// non-fused multiply-accumulate (`vmla.f64`, whose product is rounded
+/// before the add: the bits of a multiply, then an add).
+#[inline(always)]
+fn dot2_from<T: Real>(acc: (T, T), k0: &[T], k1: &[T], x: &[T]) -> (T, T) {
+    let (mut a0, mut a1) = acc;
+    let n = k0.len().min(k1.len()).min(x.len());
+    let (k0, k1, x) = (
+        k0.get(..n).unwrap_or(&[]),
+        k1.get(..n).unwrap_or(&[]),
+        x.get(..n).unwrap_or(&[]),
+    );
+    let (c0, c1, cx) = (k0.chunks_exact(BLOCK), k1.chunks_exact(BLOCK), x.chunks_exact(BLOCK));
+    let (r0, r1, rx) = (c0.remainder(), c1.remainder(), cx.remainder());
+    for ((p, q), y) in c0.zip(c1).zip(cx) {
+        if let (Ok(p), Ok(q), Ok(y)) = (
+            <&[T; BLOCK]>::try_from(p),
+            <&[T; BLOCK]>::try_from(q),
+            <&[T; BLOCK]>::try_from(y),
+        ) {
+            a0 = a0 + p[0] * y[0];
+            a1 = a1 + q[0] * y[0];
+            a0 = a0 + p[1] * y[1];
+            a1 = a1 + q[1] * y[1];
+            a0 = a0 + p[2] * y[2];
+            a1 = a1 + q[2] * y[2];
+            a0 = a0 + p[3] * y[3];
+            a1 = a1 + q[3] * y[3];
+        }
+    }
+    for ((p, q), y) in r0.iter().zip(r1).zip(rx) {
+        a0 = a0 + *p * *y;
+        a1 = a1 + *q * *y;
+    }
+    (a0, a1)
 }
 
 /// Rows of τ₀ − K·x into `tau` (`blend = None`), or blended into it as
 /// `tau[r] = (1 − w)·tau[r] + w·(τ₀ − K·x)[r]` (`blend = Some(w)`).
 /// x = [dtheta; v]; each row of K·x is one sum from left to right, first
 /// over the Δθ half, then over the v half (Mason et al.'s τ = τ₀ − K·x;
-/// the order of the iterator over the chained x this replaces). Lengths
-/// were checked by the caller (a mismatch would only shorten the sums,
-/// never panic).
+/// the order of the loop over the chained x this replaces), computed two
+/// rows at a time. Lengths were checked by the caller (a mismatch would
+/// only shorten the sums, never panic).
 fn apply_law<T: Real>(e: &GainEntry<'_, T>, dtheta: &[T], v: &[T], width: usize, tau: &mut [T], blend: Option<T>) {
     let put = |t: &mut T, tk: T| {
         *t = match blend {
@@ -63,9 +84,22 @@ fn apply_law<T: Real>(e: &GainEntry<'_, T>, dtheta: &[T], v: &[T], width: usize,
         return;
     }
     let nd = dtheta.len().min(width);
-    for ((t, t0), row) in tau.iter_mut().zip(e.tau0).zip(e.k.chunks_exact(width)) {
-        let (kd, kv) = row.split_at(nd);
-        put(t, *t0 - dot_from(dot_from(T::zero(), kd, dtheta), kv, v));
+    let z = T::zero();
+    let mut rows = e.k.chunks_exact(width);
+    let mut taus = tau.iter_mut().zip(e.tau0);
+    while let Some((t, t0)) = taus.next() {
+        let Some(k0) = rows.next() else { break };
+        let (k0d, k0v) = k0.split_at(nd);
+        match (taus.next(), rows.next()) {
+            (Some((u, u0)), Some(k1)) => {
+                let (k1d, k1v) = k1.split_at(nd);
+                let (a0, a1) = dot2_from(dot2_from((z, z), k0d, k1d, dtheta), k0v, k1v, v);
+                put(t, *t0 - a0);
+                put(u, *u0 - a1);
+            }
+            // An odd row count leaves one row.
+            _ => put(t, *t0 - dot_from(dot_from(z, k0d, dtheta), k0v, v)),
+        }
     }
 }
 
