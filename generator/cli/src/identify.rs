@@ -1,42 +1,55 @@
 //! `tauforge identify CAD.urdf --log LOG.json --out IDENTIFIED.urdf
-//! [--report report.md] [--max-cond 1e3] [--symmetric] [--half-window 3]`:
-//! identify link masses and first mass moments from a log (format:
-//! [`tauforge_identify::log`]) and write an updated URDF that `tauforge
-//! generate` takes as it is.
+//! [--report report.md] [--validate LOG…] [--max-cond 1e3] [--symmetric]
+//! [--cutoff-hz 4 | --half-window K] [--com-bound 0.1] [--no-calibrate]
+//! [--imu-frame imu]`: identify body masses and first mass moments from a
+//! log (format: [`tauforge_identify::log`]) and write an updated URDF that
+//! `tauforge generate` takes as it is.
 //!
-//! Pipeline: first the kinematic calibration
-//! ([`tauforge_identify::calibration`]) of the joint offsets between the base
-//! and the two contact frames, from the IMU and the feet-flat /
-//! feet-parallel constraints over the log's `calibration` poses (or its
-//! samples with an `imu`), truncated at condition number 1e3; the offsets
-//! are added to the logged joint angles. Then the log's samples
-//! (velocities and accelerations by filtered
-//! differentiation when not logged), partial force measurement with the
-//! logged wrenches and torques (unlogged ones unmeasured), the "gradient"
-//! estimator (bounded, from the CAD values, masses ≥ 1 g and ≤ 3× CAD,
-//! |c| ≤ 0.5 m) truncated at `--max-cond`, optionally with the left/right
-//! symmetry constraint. The first two thirds of the samples identify, the
-//! last third cross-validates (all samples identify when there are fewer
-//! than 30). The written URDF carries the identified inertials and the
-//! offsets folded into the joint origins
+//! Pipeline: first the kinematic calibration of the joint offsets between
+//! the base and the contact frames — from the logged base pose and the
+//! log's known contact `placements` when it has them
+//! ([`tauforge_identify::placement_calibration`]), otherwise from the IMU
+//! (`--imu-frame`, an error when the model has no such frame) and the
+//! feet-flat / feet-parallel constraints over the log's `calibration`
+//! poses or its samples with an `imu`
+//! ([`tauforge_identify::calibration`]); truncated at condition number
+//! 1e3; the offsets are added to the logged joint angles of every log.
+//! Then the samples (velocities and accelerations by filtered
+//! differentiation when not logged, the window chosen from the sampling
+//! rate for a second-derivative cut-off of `--cutoff-hz`,
+//! [`tauforge_identify::log::half_window_for_cutoff`]), partial force
+//! measurement with the logged wrenches and torques (unlogged ones
+//! unmeasured), the "gradient" estimator truncated at `--max-cond`, with
+//! bounds on the bodies (links merged by fixed joints): masses ≥ 1 g plus
+//! the masses of the links fixed to the body and ≤ 3× CAD, each body's
+//! centre of mass within `--com-bound` of its CAD one per axis
+//! ([`tauforge_identify::estimate::bounded_com`]); optionally the
+//! left/right symmetry constraint, the pairs found from the tree's mirror
+//! structure (the report says when there is none). With `--validate` the
+//! whole log identifies and each validation log cross-validates; without,
+//! the first two thirds of the samples identify and the last third
+//! cross-validates (all samples identify when there are fewer than 30).
+//! The written URDF carries the identified inertials and the offsets
+//! folded into the joint origins
 //! ([`tauforge_identify::urdf_write::write_joint_offsets`]), so its `q` is
-//! the sensors' reading. The report holds the calibration (offsets, cost
-//! before and after, identifiability), the lecture's results table and a
-//! per-link table.
+//! the sensors' reading. The report holds the calibration, the
+//! differentiation window, the lecture's results table and a per-link
+//! table.
 
 use super::RobotArgs;
 use nalgebra::DVector;
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use tauforge::model::urdf::load;
 use tauforge::model::Model;
 use tauforge_identify::calibration::{calibrate, samples_from_log, Calibration, CalibrationProblem};
-use tauforge_identify::estimate::{bounded, results_table, rms_error, Bounds, Factored, Symmetry};
+use tauforge_identify::estimate::{bounded_com, results_table, rms_error, Bounds, ComBox, Factored, Symmetry};
 use tauforge_identify::log::Log;
-use tauforge_identify::log::{read_log, to_samples};
+use tauforge_identify::log::{half_window_for_cutoff, read_log, to_samples};
 use tauforge_identify::partial::{stack, ForceSplit, Projected};
+use tauforge_identify::placement_calibration::{calibrate_from_placements, PlacementCalibration};
 use tauforge_identify::regressor::{com_of, parameters, with_parameters, ParamLayout};
-use tauforge_identify::urdf_write::{write_inertials, write_joint_offsets};
+use tauforge_identify::urdf_write::{merged_link_masses, write_inertials, write_joint_offsets};
 
 /// Options of `tauforge identify`.
 #[derive(Clone, Debug)]
@@ -45,54 +58,102 @@ pub struct IdentifyOptions {
     pub max_cond: f64,
     /// Enforce left/right symmetry.
     pub symmetric: bool,
-    /// Half window of the filtered differentiation (samples).
-    pub half_window: usize,
-    /// Calibrate the joint offsets first (needs IMU data and the IMU frame).
+    /// Half window of the filtered differentiation (samples); `None`: from
+    /// `cutoff_hz` and the sampling rate.
+    pub half_window: Option<usize>,
+    /// Cut-off (Hz) of the differentiated accelerations when `half_window`
+    /// is `None`.
+    pub cutoff_hz: f64,
+    /// Calibrate the joint offsets first.
     pub calibrate: bool,
-    /// Model frame of the IMU.
+    /// Model frame of the IMU (IMU-based calibration).
     pub imu_frame: String,
+    /// Bound (m, per axis) on each body's centre of mass about its CAD one.
+    pub com_bound: f64,
+    /// Separate cross-validation logs.
+    pub validate: Vec<PathBuf>,
 }
 
 /// Maximum condition number of the calibration's Gauss–Newton steps.
 pub const CALIBRATION_MAX_COND: f64 = 1e3;
 
-/// What [`calibrate_log`] found: the problem, its solution and the number
-/// of poses, or why there is no calibration.
-type CalibrationResult = Result<(CalibrationProblem, Calibration, usize), String>;
+/// Samples of a log the placement calibration uses at most.
+pub const PLACEMENT_SAMPLES: usize = 200;
 
-/// The calibration of `log` (module doc), or why there is none; the
-/// estimated offsets are added to the logged joint angles.
+/// Smallest body mass of the estimate (kg), on top of the links fixed to it.
+pub const MIN_MASS: f64 = 1e-3;
+
+/// Largest body mass of the estimate, relative to the CAD mass.
+pub const MAX_MASS_FACTOR: f64 = 3.0;
+
+/// How the offsets were calibrated, or why not.
+enum Calibrated {
+    /// From the IMU and feet constraints: problem, result, poses.
+    Imu(CalibrationProblem, Calibration, usize),
+    /// From the logged base pose and known contact placements.
+    Placements(PlacementCalibration),
+    /// Not calibrated (`--no-calibrate`).
+    Skipped(String),
+}
+
+impl Calibrated {
+    /// `(q index, δ)` of the estimated offsets.
+    fn offsets(&self) -> Vec<(usize, f64)> {
+        match self {
+            Calibrated::Imu(p, c, _) => p.unknowns.iter().copied().zip(c.offsets.iter().copied()).collect(),
+            Calibrated::Placements(c) => c.unknowns.iter().copied().zip(c.offsets.iter().copied()).collect(),
+            Calibrated::Skipped(_) => Vec::new(),
+        }
+    }
+}
+
+/// The calibration of `log` (module doc).
 fn calibrate_log(
     cad: &Model,
-    log: &mut Log,
+    urdf: &str,
+    log: &Log,
     source: &str,
     imu_frame: &str,
-) -> Result<CalibrationResult, Box<dyn std::error::Error>> {
+) -> Result<Calibrated, Box<dyn std::error::Error>> {
+    if log.placements.is_some() {
+        let c = calibrate_from_placements(cad, log, source, CALIBRATION_MAX_COND, PLACEMENT_SAMPLES)?;
+        return Ok(Calibrated::Placements(c));
+    }
     if cad.frame_id(imu_frame).is_none() {
-        return Ok(Err(format!("model has no IMU frame {imu_frame}")));
+        return Err(format!(
+            "URDF {urdf}: model {} has no IMU frame {imu_frame:?} (--imu-frame) for the calibration of log {source}: \
+             name the IMU's frame with --imu-frame, give the log the contact `placements`, or pass --no-calibrate",
+            cad.name
+        )
+        .into());
     }
     let soles: Vec<&str> = if log.contacts.len() == 2 {
         log.contacts.iter().map(|s| s.as_str()).collect()
     } else {
         vec!["l_sole", "r_sole"]
     };
-    let problem = match CalibrationProblem::for_feet(cad, imu_frame, [soles[0], soles[1]]) {
-        Ok(p) => p,
-        Err(e) => return Ok(Err(e.to_string())),
-    };
+    let problem = CalibrationProblem::for_feet(cad, imu_frame, [soles[0], soles[1]])
+        .map_err(|e| format!("URDF {urdf}: calibration of log {source}: {e} (or pass --no-calibrate)"))?;
     let samples = samples_from_log(cad, log, source)?;
     if samples.is_empty() {
-        return Ok(Err("the log has no IMU data".into()));
+        return Err(format!(
+            "log {source}: no IMU orientation, calibration poses or contact placements to calibrate from (pass --no-calibrate)"
+        )
+        .into());
     }
     let c = calibrate(cad, &problem, &samples, CALIBRATION_MAX_COND)?;
+    Ok(Calibrated::Imu(problem, c, samples.len()))
+}
+
+/// Adds the offsets to the logged joint angles.
+fn apply_offsets(log: &mut Log, offsets: &[(usize, f64)]) {
     for s in log.samples.iter_mut() {
-        for (i, &iq) in problem.unknowns.iter().enumerate() {
+        for &(iq, d) in offsets {
             if let Some(x) = s.q.get_mut(iq) {
-                *x += c.offsets[i];
+                *x += d;
             }
         }
     }
-    Ok(Ok((problem, c, samples.len())))
 }
 
 /// Runs the identification and writes `out` (and `report`).
@@ -105,17 +166,26 @@ pub fn run(
 ) -> Result<(), Box<dyn std::error::Error>> {
     let cad = load(&robot.urdf, &robot.load_options())?;
     let text = std::fs::read_to_string(&robot.urdf).map_err(|e| format!("{}: {e}", robot.urdf.display()))?;
+    let urdf_name = robot.urdf.display().to_string();
     let mut log = read_log(log_path)?;
     let source = log_path.display().to_string();
     let calibration = if opts.calibrate {
-        calibrate_log(&cad, &mut log, &source, &opts.imu_frame)?
+        calibrate_log(&cad, &urdf_name, &log, &source, &opts.imu_frame)?
     } else {
-        Err("--no-calibrate".to_string())
+        Calibrated::Skipped("--no-calibrate".to_string())
     };
-    let offsets = named_offsets(&cad, &calibration);
-    let fit = fit(&cad, &log, &source, opts)?;
+    let q_offsets = calibration.offsets();
+    apply_offsets(&mut log, &q_offsets);
+    let mut validation = Vec::new();
+    for p in &opts.validate {
+        let mut v = read_log(p)?;
+        apply_offsets(&mut v, &q_offsets);
+        validation.push((p.display().to_string(), v));
+    }
+    let offsets = named_offsets(&cad, &q_offsets);
+    let fixed_mass = merged_link_masses(&text, &urdf_name, &cad)?;
+    let fit = fit(&cad, &log, &source, &validation, &fixed_mass, opts)?;
     let identified = with_parameters(&cad, &fit.layout, &fit.phi)?;
-    let urdf_name = robot.urdf.display().to_string();
     let written = write_inertials(&text, &urdf_name, &cad, &identified, false)?;
     let written = write_joint_offsets(&written, &urdf_name, &cad, &offsets)?;
     std::fs::write(out, written).map_err(|e| format!("{}: {e}", out.display()))?;
@@ -124,17 +194,19 @@ pub fn run(
         std::fs::write(r, &md).map_err(|e| format!("{}: {e}", r.display()))?;
     }
     println!(
-        "identified {}: total mass {:.3} kg (CAD {:.3} kg), wrote {}",
+        "identified {}: total mass {:.3} kg (CAD {:.3} kg), differentiation half window {} ({:.2} Hz cut-off), wrote {}",
         cad.name,
         identified.total_mass(),
         cad.total_mass(),
+        fit.half_window,
+        fit.cutoff_hz,
         out.display()
     );
     Ok(())
 }
 
-/// The calibrated offsets by joint name (none without a calibration).
-fn named_offsets(cad: &Model, calibration: &CalibrationResult) -> Vec<(String, f64)> {
+/// The calibrated offsets by joint name.
+fn named_offsets(cad: &Model, offsets: &[(usize, f64)]) -> Vec<(String, f64)> {
     let joint_name = |iq: usize| {
         cad.bodies
             .iter()
@@ -142,66 +214,95 @@ fn named_offsets(cad: &Model, calibration: &CalibrationResult) -> Vec<(String, f
             .map(|b| b.joint_name.clone())
             .unwrap_or_default()
     };
-    match calibration {
-        Ok((p, c, _)) => p
-            .unknowns
-            .iter()
-            .zip(&c.offsets)
-            .map(|(&iq, &d)| (joint_name(iq), d))
-            .collect(),
-        Err(_) => Vec::new(),
-    }
+    offsets.iter().map(|&(iq, d)| (joint_name(iq), d)).collect()
 }
 
 /// The estimate and what the report shows of it.
 struct Fit {
     layout: ParamLayout,
     split: ForceSplit,
-    /// Samples used, of them identifying, cross-validating.
-    samples: (usize, usize, usize),
+    /// Samples of the identified log, of them identifying.
+    samples: (usize, usize),
+    /// Differentiation half window and its cut-off (Hz).
+    half_window: usize,
+    cutoff_hz: f64,
     train: Projected,
-    val: Option<Projected>,
+    /// Cross-validation sets: name, samples, rows.
+    val: Vec<(String, usize, Projected)>,
     prior: DVector<f64>,
     bounds: Bounds,
+    com: ComBox,
     sym: Symmetry,
     phi: DVector<f64>,
 }
 
-/// The bounded gradient estimate from the (calibrated) log (module doc).
-fn fit(cad: &Model, log: &Log, source: &str, opts: &IdentifyOptions) -> Result<Fit, Box<dyn std::error::Error>> {
-    let (samples, split) = to_samples(cad, log, opts.half_window, source)?;
+/// The bounded gradient estimate from the (calibrated) logs (module doc).
+fn fit(
+    cad: &Model,
+    log: &Log,
+    source: &str,
+    validation: &[(String, Log)],
+    fixed_mass: &[f64],
+    opts: &IdentifyOptions,
+) -> Result<Fit, Box<dyn std::error::Error>> {
+    let t: Vec<f64> = log.samples.iter().map(|s| s.t).collect();
+    let half_window = match opts.half_window {
+        Some(k) => k,
+        None => half_window_for_cutoff(&t, opts.cutoff_hz, source)?,
+    };
+    let mut dts: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    dts.sort_by(f64::total_cmp);
+    let dt = dts.get(dts.len() / 2).copied().unwrap_or(f64::NAN);
+    let cutoff_hz = tauforge_identify::log::second_derivative_cutoff(half_window, dt);
+    let (samples, split) = to_samples(cad, log, half_window, source)?;
     let layout = ParamLayout::new(cad, false);
     let n = samples.len();
-    let (train_s, val_s) = if n >= 30 {
-        samples.split_at(2 * n / 3)
-    } else {
+    let (train_s, val_s) = if !validation.is_empty() || n < 30 {
         (&samples[..], &samples[..0])
+    } else {
+        samples.split_at(2 * n / 3)
     };
     let train = stack(cad, &layout, &split, train_s)?;
-    let val = if val_s.is_empty() {
-        None
-    } else {
-        Some(stack(cad, &layout, &split, val_s)?)
-    };
+    let mut val = Vec::new();
+    if !val_s.is_empty() {
+        val.push((
+            format!("{source}, last third"),
+            val_s.len(),
+            stack(cad, &layout, &split, val_s)?,
+        ));
+    }
+    for (name, v) in validation {
+        let (vs, vsplit) = to_samples(cad, v, half_window, name)?;
+        if vsplit != split {
+            return Err(format!(
+                "validation log {name}: its contacts or measured forces differ from those of {source}"
+            )
+            .into());
+        }
+        val.push((name.clone(), vs.len(), stack(cad, &layout, &split, &vs)?));
+    }
     let prior = parameters(cad, &layout);
-    let bounds = Bounds::from_prior(cad, &layout, 1e-3, 3.0, 0.5);
+    let bounds = Bounds::for_bodies(cad, &layout, MIN_MASS, MAX_MASS_FACTOR, fixed_mass)?;
+    let com = ComBox::from_prior(cad, opts.com_bound);
     let sym = Symmetry::new(cad, &layout);
     let phi = if opts.symmetric {
         let f = Factored::new(&(&train.a * &sym.t), &train.b)?;
-        let psi = bounded(&f, &sym.bounds(&bounds), opts.max_cond, &sym.reduce(&prior))?.phi;
-        &sym.t * psi
+        bounded_com(&f, &bounds, &layout, &com, opts.max_cond, &prior, Some(&sym))?.phi
     } else {
         let f = Factored::new(&train.a, &train.b)?;
-        bounded(&f, &bounds, opts.max_cond, &prior)?.phi
+        bounded_com(&f, &bounds, &layout, &com, opts.max_cond, &prior, None)?.phi
     };
     Ok(Fit {
         layout,
         split,
-        samples: (n, train_s.len(), val_s.len()),
+        samples: (n, train_s.len()),
+        half_window,
+        cutoff_hz,
         train,
         val,
         prior,
         bounds,
+        com,
         sym,
         phi,
     })
@@ -214,7 +315,7 @@ fn report_markdown(
     identified: &Model,
     source: &str,
     opts: &IdentifyOptions,
-    calibration: &CalibrationResult,
+    calibration: &Calibrated,
     offsets: &[(String, f64)],
     fit: &Fit,
 ) -> Result<String, Box<dyn std::error::Error>> {
@@ -225,18 +326,18 @@ fn report_markdown(
         val,
         prior,
         bounds,
+        com,
         sym,
         phi,
         ..
     } = fit;
-    let (n, n_train, n_val) = fit.samples;
+    let (n, n_train) = fit.samples;
     let mut md = String::new();
     writeln!(md, "# Identification of {}\n", cad.name)?;
-    writeln!(
-        md,
-        "- log: {} ({} samples used, {} identification, {} cross-validation)",
-        source, n, n_train, n_val
-    )?;
+    writeln!(md, "- log: {source} ({n} samples used, {n_train} identification)")?;
+    for (name, k, _) in val {
+        writeln!(md, "- cross-validation: {name} ({k} samples)")?;
+    }
     writeln!(
         md,
         "- measured: {} of {} joint torques, {} of {} contact wrenches",
@@ -247,9 +348,36 @@ fn report_markdown(
     )?;
     writeln!(
         md,
-        "- estimator: gradient (bounded), maximum condition number {:e}, symmetry {}",
-        opts.max_cond, opts.symmetric
+        "- differentiation: quadratic fit over {} samples (half window {}{}), second-derivative cut-off {:.2} Hz",
+        2 * fit.half_window + 1,
+        fit.half_window,
+        if opts.half_window.is_some() {
+            " from --half-window".to_string()
+        } else {
+            format!(", the smallest whose cut-off is ≤ --cutoff-hz {}", opts.cutoff_hz)
+        },
+        fit.cutoff_hz
     )?;
+    writeln!(
+        md,
+        "- estimator: gradient (bounded), maximum condition number {:e}; body masses ≥ {MIN_MASS} kg plus the links fixed to the body, ≤ {MAX_MASS_FACTOR}× CAD; centres of mass within {} m of the CAD ones per axis (worst {:.4} m, {})",
+        opts.max_cond,
+        com.radius,
+        com.worst(layout, phi).0,
+        cad.bodies[com.worst(layout, phi).1].link_name
+    )?;
+    if opts.symmetric && sym.pairs.is_empty() {
+        writeln!(md, "- symmetry: requested, but no left/right pair of bodies was found (mirror structure or names): not applied, {} parameters", layout.len())?;
+    } else {
+        writeln!(
+            md,
+            "- symmetry: {} ({} left/right body pairs found, {} → {} parameters)",
+            opts.symmetric,
+            sym.pairs.len(),
+            layout.len(),
+            sym.t.ncols()
+        )?;
+    }
     writeln!(
         md,
         "- total mass: CAD {:.3} kg, identified {:.3} kg",
@@ -261,18 +389,18 @@ fn report_markdown(
         "- force error (RMS, N and N·m): identification {:.4e}",
         rms_error(train, phi)
     )?;
-    if let Some(v) = val {
+    for (name, _, v) in val {
         writeln!(
             md,
-            "  cross-validation {:.4e} (CAD model: {:.4e})",
+            "  cross-validation {:.4e} (CAD model: {:.4e}) on {name}",
             rms_error(v, phi),
             rms_error(v, prior)
         )?;
     }
     calibration_section(&mut md, calibration, offsets)?;
     writeln!(md, "\n## Results table\n")?;
-    let vals: Vec<_> = val.iter().collect();
-    let table = results_table(layout, train, &vals, prior, bounds, sym, &[1e6, 1e3, 1e2])?;
+    let vals: Vec<_> = val.iter().map(|v| &v.2).collect();
+    let table = results_table(layout, train, &vals, prior, bounds, Some(com), sym, &[1e6, 1e3, 1e2])?;
     md.push_str(&table.markdown());
     links_table(&mut md, cad, layout, prior, phi)?;
     Ok(md)
@@ -280,38 +408,57 @@ fn report_markdown(
 
 /// The report's calibration section: offsets, cost before and after,
 /// identifiability.
-fn calibration_section(
-    md: &mut String,
-    calibration: &CalibrationResult,
-    offsets: &[(String, f64)],
-) -> std::fmt::Result {
+fn calibration_section(md: &mut String, calibration: &Calibrated, offsets: &[(String, f64)]) -> std::fmt::Result {
     writeln!(md, "\n## Kinematic calibration\n")?;
-    match calibration {
-        Ok((_, c, n)) => {
+    let cond = |s: &[f64]| s.first().copied().unwrap_or(0.0) / s.last().copied().unwrap_or(f64::MIN_POSITIVE);
+    let shares: Vec<Option<f64>> = match calibration {
+        Calibrated::Imu(_, c, n) => {
             writeln!(
                 md,
                 "- {n} poses (IMU vertical, both soles flat, parallel, at one height); Gauss–Newton, {} iterations, truncated at condition number {CALIBRATION_MAX_COND:e}: {} of {} directions kept, Jacobian condition number {:.3e}",
                 c.iterations,
                 c.kept,
                 c.offsets.len(),
-                c.sigma.first().copied().unwrap_or(0.0) / c.sigma.last().copied().unwrap_or(f64::MIN_POSITIVE)
+                cond(&c.sigma)
             )?;
             writeln!(
                 md,
                 "- cost (sum of squared residuals): before {:.4e}, after {:.4e}",
                 c.cost_before, c.cost_after
             )?;
+            c.identifiability.iter().map(|&x| Some(x)).collect()
+        }
+        Calibrated::Placements(c) => {
             writeln!(
                 md,
-                "\n| joint | offset δ (°) | share in kept directions |\n|---|---|---|"
+                "- {} samples (logged base pose, known contact placements: 6 residuals per contact); Gauss–Newton, {} iterations, truncated at condition number {CALIBRATION_MAX_COND:e}: {} of {} directions kept, Jacobian condition number {:.3e}",
+                c.samples,
+                c.iterations,
+                c.kept,
+                c.offsets.len(),
+                cond(&c.sigma)
             )?;
-            for ((name, d), share) in offsets.iter().zip(&c.identifiability) {
-                writeln!(md, "| {name} | {:.4} | {share:.4} |", d.to_degrees())?;
-            }
-            writeln!(md, "\nθ_true = θ_measured + δ; the offsets are folded into the joint origins of the written URDF (its q is the sensors' reading).")?;
+            writeln!(
+                md,
+                "- cost (sum of squared residuals): before {:.4e}, after {:.4e}",
+                c.cost_before, c.cost_after
+            )?;
+            vec![None; c.offsets.len()]
         }
-        Err(why) => writeln!(md, "- not calibrated: {why}")?,
+        Calibrated::Skipped(why) => {
+            writeln!(md, "- not calibrated: {why}")?;
+            return Ok(());
+        }
+    };
+    writeln!(
+        md,
+        "\n| joint | offset δ (°) | share in kept directions |\n|---|---|---|"
+    )?;
+    for ((name, d), share) in offsets.iter().zip(&shares) {
+        let s = share.map(|x| format!("{x:.4}")).unwrap_or("–".into());
+        writeln!(md, "| {name} | {:.4} | {s} |", d.to_degrees())?;
     }
+    writeln!(md, "\nθ_true = θ_measured + δ; the offsets are folded into the joint origins of the written URDF (its q is the sensors' reading).")?;
     Ok(())
 }
 
@@ -324,7 +471,7 @@ fn links_table(
     prior: &DVector<f64>,
     phi: &DVector<f64>,
 ) -> std::fmt::Result {
-    writeln!(md, "\n## Links\n\n| link | CAD mass (kg) | identified (kg) | CAD CoM (m) | identified CoM (m) |\n|---|---|---|---|---|")?;
+    writeln!(md, "\n## Bodies\n\n| body (link) | CAD mass (kg) | identified (kg) | CAD CoM (m) | identified CoM (m) |\n|---|---|---|---|---|")?;
     for (b, body) in cad.bodies.iter().enumerate() {
         let c0 = com_of(layout, prior, b);
         let c1 = com_of(layout, phi, b);
@@ -377,6 +524,7 @@ mod tests {
             torque: 0.2,
             encoder: 2e-5,
             imu: 1.7e-4,
+            base: 0.0,
             seed: 5,
         };
         let trial = log_trial(&truth.model, &exc, &noise).unwrap();

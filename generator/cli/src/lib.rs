@@ -5,7 +5,7 @@
 //! - `tauforge simulate CONFIG --scenario NAME [--controller NAME] [--frequency F] [--amplitude A] [--json]`
 //! - `tauforge benchmark CONFIG [--out DIR] [--quick]`
 //! - `tauforge eval URDF [--fixed-base] [--couple-mimic] [--lenient] --input SAMPLES.json [--frames A,B]`
-//! - `tauforge identify CAD.urdf --log LOG.json --out IDENTIFIED.urdf [--report report.md] [--max-cond 1e3] [--symmetric] [--half-window 3] [--no-calibrate] [--imu-frame imu]`
+//! - `tauforge identify CAD.urdf --log LOG.json --out IDENTIFIED.urdf [--report report.md] [--validate LOG…] [--max-cond 1e3] [--symmetric] [--cutoff-hz 4 | --half-window K] [--com-bound 0.1] [--no-calibrate] [--imu-frame imu]`
 
 pub mod benchmark;
 pub mod eval;
@@ -120,13 +120,22 @@ enum Command {
         /// Enforce left/right symmetry of paired links.
         #[arg(long)]
         symmetric: bool,
-        /// Half window (samples) of the filtered differentiation.
-        #[arg(long, default_value_t = 3)]
-        half_window: usize,
+        /// Half window (samples) of the filtered differentiation (default: from --cutoff-hz).
+        #[arg(long)]
+        half_window: Option<usize>,
+        /// Cut-off (Hz) of the differentiated accelerations; sets the half window from the sampling rate.
+        #[arg(long, default_value_t = tauforge_identify::log::DEFAULT_CUTOFF_HZ)]
+        cutoff_hz: f64,
+        /// Bound (m, per axis) on each body's centre of mass about its CAD one.
+        #[arg(long, default_value_t = 0.1)]
+        com_bound: f64,
+        /// Separate logs to cross-validate on (the whole --log then identifies).
+        #[arg(long, num_args = 1..)]
+        validate: Vec<PathBuf>,
         /// Skip the kinematic calibration of the joint offsets.
         #[arg(long)]
         no_calibrate: bool,
-        /// Model frame of the IMU (for the calibration).
+        /// Model frame of the IMU (IMU-based calibration; an error if missing unless --no-calibrate).
         #[arg(long, default_value = "imu")]
         imu_frame: String,
     },
@@ -244,6 +253,9 @@ where
             max_cond,
             symmetric,
             half_window,
+            cutoff_hz,
+            com_bound,
+            validate,
             no_calibrate,
             imu_frame,
         } => {
@@ -251,8 +263,11 @@ where
                 max_cond,
                 symmetric,
                 half_window,
+                cutoff_hz,
                 calibrate: !no_calibrate,
                 imu_frame,
+                com_bound,
+                validate,
             };
             identify::run(&robot, &log, &out, report.as_deref(), &opts)
         }

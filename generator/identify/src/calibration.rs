@@ -305,6 +305,7 @@ mod tests {
         torque: 0.0,
         encoder: 2e-5,
         imu: 1.7e-4,
+        base: 0.0,
         seed: 31,
     };
 
@@ -471,6 +472,7 @@ mod tests {
             .to_string();
         assert!(e.contains("pose 3") && e.contains("unit quaternion"), "{e}");
         let log = crate::log::Log {
+            placements: None,
             contacts: vec![],
             measured_joints: None,
             samples: vec![],
@@ -493,6 +495,7 @@ mod tests {
             imu,
         };
         let log = crate::log::Log {
+            placements: None,
             calibration: vec![],
             samples: vec![sample(Some([0.0, 0.0, 0.0, 1.0])), sample(None)],
             ..log

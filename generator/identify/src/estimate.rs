@@ -194,6 +194,44 @@ impl Bounds {
         Bounds { lo, hi }
     }
 
+    /// Bounds on the bodies of `model` (links merged by fixed joints):
+    /// every body mass in `[min_mass + fixed_mass[b], max_factor ·
+    /// max(m_prior, min_mass + fixed_mass[b])]`, where `fixed_mass[b]` is
+    /// the prior mass of the links fixed to body `b` other than its own
+    /// link ([`crate::urdf_write::merged_link_masses`]): the URDF writer
+    /// keeps those links' values and gives the body's own link the rest,
+    /// so that rest is at least `min_mass` (a body at its lower bound with
+    /// a 10 g sole fixed to it made the writer's link mass negative). The
+    /// first moments get a wide box `|m·c|_k ≤ m_hi · 10 m` here; the real
+    /// bound on the centre of mass is [`ComBox`] in [`bounded_com`].
+    pub fn for_bodies(
+        model: &Model,
+        layout: &ParamLayout,
+        min_mass: f64,
+        max_factor: f64,
+        fixed_mass: &[f64],
+    ) -> Result<Self, IdentifyError> {
+        if fixed_mass.len() != model.nbodies() {
+            return Err(IdentifyError::Length {
+                what: "fixed-link masses".into(),
+                expected: model.nbodies(),
+                got: fixed_mass.len(),
+            });
+        }
+        let mut b = Bounds::from_prior(model, layout, min_mass, max_factor, 10.0);
+        for (i, body) in model.bodies.iter().enumerate() {
+            let lo = min_mass + fixed_mass[i].max(0.0);
+            let hi = max_factor * body.inertia.mass.max(lo);
+            b.lo[layout.mass(i)] = lo;
+            b.hi[layout.mass(i)] = hi;
+            for k in 0..3 {
+                b.lo[layout.h(i, k)] = -hi * 10.0;
+                b.hi[layout.h(i, k)] = hi * 10.0;
+            }
+        }
+        Ok(b)
+    }
+
     fn project(&self, x: &DVector<f64>) -> DVector<f64> {
         DVector::from_iterator(
             x.len(),
@@ -341,10 +379,170 @@ pub fn bounded(
     })
 }
 
+/// A bound on each body's centre of mass: `|c_k − center_k| ≤ radius`
+/// per axis (body frame), `c = (m·c)/m`. The first moments are linear in
+/// φ but this bound is not a box on them (`|h_k − m·center_k| ≤ radius·m`
+/// couples `h` with `m`); [`bounded_com`] enforces it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ComBox {
+    /// Centre of the box per body (m, body frame).
+    pub center: Vec<[f64; 3]>,
+    /// Half size of the box (m).
+    pub radius: f64,
+}
+
+impl ComBox {
+    /// Boxes about the prior model's centres of mass (the body origin for
+    /// a massless body).
+    pub fn from_prior(model: &Model, radius: f64) -> Self {
+        ComBox {
+            center: model
+                .bodies
+                .iter()
+                .map(|b| b.inertia.com().unwrap_or([0.0; 3]))
+                .collect(),
+            radius,
+        }
+    }
+
+    /// The largest `|c_k − center_k|` over the bodies of `phi` with a
+    /// positive mass, and its body.
+    pub fn worst(&self, layout: &ParamLayout, phi: &DVector<f64>) -> (f64, usize) {
+        let mut worst = (0.0f64, 0);
+        for b in 0..layout.nbodies {
+            if let Some(c) = super::regressor::com_of(layout, phi, b) {
+                for k in 0..3 {
+                    let d = (c[k] - self.center[b][k]).abs();
+                    if d > worst.0 {
+                        worst = (d, b);
+                    }
+                }
+            }
+        }
+        worst
+    }
+}
+
+/// [`bounded`] with the centre-of-mass bound `com` as well: a fixed-point
+/// iteration on box problems. With the masses `m̄` of the current
+/// estimate, `|h_k − m·center_k| ≤ radius·m` becomes the box `h_k ∈
+/// [m̄(center_k − radius), m̄(center_k + radius)]` (intersected with
+/// `bounds`), which [`bounded`] solves; `m̄` is updated and the loop ends
+/// when no mass moves by more than 1e-9 of itself (at most 50 rounds).
+/// The last estimate's first moments are then clamped into the box of its
+/// own masses, so the bound holds exactly (the clamp moves them by the
+/// last round's mass change times the box size). With `sym`, `f` is the
+/// factorization of `Ā·T`, the boxes are mapped to ψ and the result is
+/// `T ψ`. `start` is a full φ (e.g. the prior).
+pub fn bounded_com(
+    f: &Factored,
+    bounds: &Bounds,
+    layout: &ParamLayout,
+    com: &ComBox,
+    max_cond: f64,
+    start: &DVector<f64>,
+    sym: Option<&Symmetry>,
+) -> Result<BoundedFit, IdentifyError> {
+    let nb = layout.nbodies;
+    if com.center.len() != nb {
+        return Err(IdentifyError::Length {
+            what: "centre-of-mass boxes".into(),
+            expected: nb,
+            got: com.center.len(),
+        });
+    }
+    if !(com.radius > 0.0 && com.radius.is_finite()) {
+        return Err(IdentifyError::InvalidOption(format!(
+            "centre-of-mass bound {} m must be positive",
+            com.radius
+        )));
+    }
+    if start.len() != layout.len() || bounds.lo.len() != layout.len() {
+        return Err(IdentifyError::Length {
+            what: "start or bounds".into(),
+            expected: layout.len(),
+            got: start.len().min(bounds.lo.len()),
+        });
+    }
+    let boxes = |phi: &DVector<f64>| {
+        let mut b = bounds.clone();
+        for body in 0..nb {
+            let im = layout.mass(body);
+            let m = phi[im].clamp(bounds.lo[im], bounds.hi[im]);
+            for k in 0..3 {
+                let i = layout.h(body, k);
+                let (lo, hi) = (
+                    m * (com.center[body][k] - com.radius),
+                    m * (com.center[body][k] + com.radius),
+                );
+                b.lo[i] = bounds.lo[i].max(lo);
+                b.hi[i] = bounds.hi[i].min(hi);
+                if b.lo[i] > b.hi[i] {
+                    (b.lo[i], b.hi[i]) = (lo, hi);
+                }
+            }
+        }
+        b
+    };
+    let mut phi = bounds.project(start);
+    let (mut iterations, mut fit) = (0, None);
+    for _ in 0..50 {
+        let b = boxes(&phi);
+        let (next, g) = match sym {
+            Some(s) => {
+                let mut bs = s.bounds(&b);
+                for j in 0..bs.lo.len() {
+                    if bs.lo[j] > bs.hi[j] {
+                        let mid = 0.5 * (bs.lo[j] + bs.hi[j]);
+                        (bs.lo[j], bs.hi[j]) = (mid, mid);
+                    }
+                }
+                let g = bounded(f, &bs, max_cond, &s.reduce(&phi))?;
+                (&s.t * &g.phi, g)
+            }
+            None => {
+                let g = bounded(f, &b, max_cond, &phi)?;
+                (g.phi.clone(), g)
+            }
+        };
+        iterations += g.iterations;
+        let change = (0..nb)
+            .map(|body| {
+                let i = layout.mass(body);
+                (next[i] - phi[i]).abs() / phi[i].abs().max(f64::MIN_POSITIVE)
+            })
+            .fold(0.0, f64::max);
+        phi = next;
+        fit = Some(g);
+        if change < 1e-9 {
+            break;
+        }
+    }
+    let fit = fit.ok_or_else(|| IdentifyError::Empty("no round of the bounded estimate".into()))?;
+    let last = boxes(&phi);
+    for body in 0..nb {
+        for k in 0..3 {
+            let i = layout.h(body, k);
+            phi[i] = phi[i].clamp(last.lo[i], last.hi[i]);
+        }
+    }
+    let x = match sym {
+        Some(s) => s.reduce(&phi),
+        None => phi.clone(),
+    };
+    let cost = (&f.r * &x - &f.beta).norm_squared();
+    Ok(BoundedFit {
+        phi,
+        iterations,
+        active: fit.active,
+        cost,
+    })
+}
+
 /// The left/right symmetry constraint as a reparametrization `φ = T ψ`.
 ///
-/// Bodies are paired by link name: `l_X`/`r_X`, `left_X`/`right_X`,
-/// `X_l`/`X_r`, `X_left`/`X_right`. A pair shares its mass; each first
+/// Bodies are paired by the kinematic tree's mirror structure
+/// ([`mirror_pairs`]), or by link name when it has none. A pair shares its mass; each first
 /// moment (and inertia entry) component is either equal or opposite in the
 /// two bodies (mirror images): the sign is read from the prior model, `−1`
 /// when `|a + b| < |a − b|`, and when both are zero (ambiguous) the mirror
@@ -372,17 +570,131 @@ fn mirror_name(name: &str) -> Option<String> {
     None
 }
 
-impl Symmetry {
-    /// Pairs the bodies of `model`.
-    pub fn new(model: &Model, layout: &ParamLayout) -> Self {
-        let nb = model.nbodies();
-        let mut pairs = Vec::new();
-        for (i, b) in model.bodies.iter().enumerate() {
-            if let Some(m) = mirror_name(&b.link_name) {
-                if let Some(j) = model.bodies.iter().position(|x| x.link_name == m) {
-                    pairs.push((i, j));
+/// Tolerance (m) of the mirror test of joint placements in [`mirror_pairs`].
+const MIRROR_TOL: f64 = 1e-4;
+
+/// Is body `j`'s subtree the mirror image of body `i`'s: same joint
+/// types, the pair's joint origins `(x, ±y, z)` in the common parent
+/// (`top`) and equal joint-to-joint distances below, children pairwise
+/// mirrored (matched greedily)? Appends the pairs.
+fn mirrored(
+    model: &Model,
+    children: &[Vec<usize>],
+    i: usize,
+    j: usize,
+    top: bool,
+    out: &mut Vec<(usize, usize)>,
+) -> bool {
+    let (a, b) = (&model.bodies[i], &model.bodies[j]);
+    let (pa, pb) = (a.placement.trans, b.placement.trans);
+    let norm = |p: [f64; 3]| (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+    // At the root of the pair the origins mirror through the common
+    // parent's x–z plane; inside the limbs, whose frames may be turned
+    // differently on each side, the joint-to-joint distances agree.
+    let placed = if top {
+        (pa[0] - pb[0]).abs() <= MIRROR_TOL
+            && (pa[1] + pb[1]).abs() <= MIRROR_TOL
+            && (pa[2] - pb[2]).abs() <= MIRROR_TOL
+    } else {
+        (norm(pa) - norm(pb)).abs() <= MIRROR_TOL
+    };
+    if !placed
+        || std::mem::discriminant(&a.kind) != std::mem::discriminant(&b.kind)
+        || a.mimic.is_some() != b.mimic.is_some()
+        || children[i].len() != children[j].len()
+    {
+        return false;
+    }
+    let start = out.len();
+    out.push((i, j));
+    let mut used = vec![false; children[j].len()];
+    for &ci in &children[i] {
+        let mut found = false;
+        for (u, &cj) in children[j].iter().enumerate() {
+            if used[u] {
+                continue;
+            }
+            let mark = out.len();
+            if mirrored(model, children, ci, cj, false, out) {
+                used[u] = true;
+                found = true;
+                break;
+            }
+            out.truncate(mark);
+        }
+        if !found {
+            out.truncate(start);
+            return false;
+        }
+    }
+    true
+}
+
+/// Left/right body pairs `(left, right)` from the kinematic tree's mirror
+/// structure: two children of one body whose joint origins are mirror
+/// images through its x–z plane (`y` of opposite sign, `|y| > 0.1 mm`;
+/// the left one has `y > 0`), with the same joint types and mirrored
+/// subtrees, pair with all their descendants. This needs no naming
+/// convention (Talos: `leg_left_1_link`/`leg_right_1_link`,
+/// `arm_left_7_link`/`arm_right_7_link`). Joint axes and frame rotations
+/// are not compared: URDFs of mirrored limbs often flip them.
+pub fn mirror_pairs(model: &Model) -> Vec<(usize, usize)> {
+    let nb = model.nbodies();
+    let mut children = vec![Vec::new(); nb];
+    let mut roots = Vec::new();
+    for (b, body) in model.bodies.iter().enumerate() {
+        match body.parent {
+            Some(p) => children[p].push(b),
+            None => roots.push(b),
+        }
+    }
+    let mut pairs = Vec::new();
+    let mut paired = vec![false; nb];
+    for sibs in children.iter().chain(std::iter::once(&roots)) {
+        for &i in sibs {
+            for &j in sibs {
+                let yi = model.bodies[i].placement.trans[1];
+                if i == j || paired[i] || paired[j] || yi <= MIRROR_TOL {
+                    continue;
+                }
+                let mut found = Vec::new();
+                if mirrored(model, &children, i, j, true, &mut found) {
+                    for &(l, r) in &found {
+                        paired[l] = true;
+                        paired[r] = true;
+                    }
+                    pairs.extend(found);
                 }
             }
+        }
+    }
+    pairs.sort_unstable();
+    pairs
+}
+
+/// Left/right body pairs by link name (`l_X`/`r_X`, `left_X`/`right_X`,
+/// `X_l`/`X_r`, `X_left`/`X_right`).
+pub fn name_pairs(model: &Model) -> Vec<(usize, usize)> {
+    let mut pairs = Vec::new();
+    for (i, b) in model.bodies.iter().enumerate() {
+        if let Some(m) = mirror_name(&b.link_name) {
+            if let Some(j) = model.bodies.iter().position(|x| x.link_name == m) {
+                pairs.push((i, j));
+            }
+        }
+    }
+    pairs
+}
+
+impl Symmetry {
+    /// Pairs the bodies of `model` by the tree's mirror structure
+    /// ([`mirror_pairs`]); when that finds none, by name ([`name_pairs`]).
+    /// No pair at all gives `T = I` (`pairs` empty: callers report it).
+    pub fn new(model: &Model, layout: &ParamLayout) -> Self {
+        let nb = model.nbodies();
+        let mut pairs = mirror_pairs(model);
+        if pairs.is_empty() {
+            pairs = name_pairs(model);
         }
         let pb = layout.per_body();
         let n = layout.len();
@@ -517,13 +829,16 @@ pub struct ResultsTable {
 /// Identifies on `train`, evaluates on `train` (direct validation) and on
 /// each of `validation` (cross-validation), for both methods, every
 /// `max_conds`, and without/with `symmetry`. `prior` is the start of the
-/// gradient method.
+/// gradient method; with `com` the gradient method also bounds the
+/// centres of mass ([`bounded_com`]).
+#[allow(clippy::too_many_arguments)]
 pub fn results_table(
     layout: &ParamLayout,
     train: &Projected,
     validation: &[&Projected],
     prior: &DVector<f64>,
     bounds: &Bounds,
+    com: Option<&ComBox>,
     symmetry: &Symmetry,
     max_conds: &[f64],
 ) -> Result<ResultsTable, IdentifyError> {
@@ -536,12 +851,16 @@ pub fn results_table(
         let f = if symmetric { &reduced } else { &full };
         for method in [Method::LeastSquares, Method::Gradient] {
             for &max_cond in max_conds {
-                let est = match (method, symmetric) {
-                    (Method::LeastSquares, _) => tsvd(f, max_cond, None)?.phi,
-                    (Method::Gradient, false) => bounded(f, bounds, max_cond, prior)?.phi,
-                    (Method::Gradient, true) => bounded(f, &sym_bounds, max_cond, &sym_prior)?.phi,
+                let phi = match (method, symmetric, com) {
+                    (Method::LeastSquares, false, _) => tsvd(f, max_cond, None)?.phi,
+                    (Method::LeastSquares, true, _) => &symmetry.t * tsvd(f, max_cond, None)?.phi,
+                    (Method::Gradient, false, None) => bounded(f, bounds, max_cond, prior)?.phi,
+                    (Method::Gradient, true, None) => &symmetry.t * bounded(f, &sym_bounds, max_cond, &sym_prior)?.phi,
+                    (Method::Gradient, false, Some(c)) => bounded_com(f, bounds, layout, c, max_cond, prior, None)?.phi,
+                    (Method::Gradient, true, Some(c)) => {
+                        bounded_com(f, bounds, layout, c, max_cond, prior, Some(symmetry))?.phi
+                    }
                 };
-                let phi = if symmetric { &symmetry.t * est } else { est };
                 let errors = std::iter::once(train)
                     .chain(validation.iter().copied())
                     .map(|p| rms_error(p, &phi))
@@ -733,6 +1052,91 @@ mod tests {
         let phi = crate::regressor::parameters(&model, &layout);
         let back = &sym.t * sym.reduce(&phi);
         assert!((&back - &phi).norm() < 1e-9 * phi.norm(), "{}", (&back - &phi).norm());
+    }
+
+    #[test]
+    fn estimate_symmetry_pairs_talos_by_mirror_structure() {
+        let Some((_, _, model)) = crate::regressor::tests::talos_reduced() else {
+            return;
+        };
+        let layout = ParamLayout::new(&model, false);
+        let by_name = name_pairs(&model);
+        let sym = Symmetry::new(&model, &layout);
+        let name = |b: usize| model.bodies[b].link_name.clone();
+        let pairs: Vec<(String, String)> = sym.pairs.iter().map(|&(l, r)| (name(l), name(r))).collect();
+        println!(
+            "estimate symmetry talos_reduced: {} pairs by name (the matching before the mirror structure), {} by mirror structure, {} → {} parameters: {pairs:?}",
+            by_name.len(),
+            sym.pairs.len(),
+            layout.len(),
+            sym.t.ncols()
+        );
+        assert!(by_name.is_empty(), "Talos' names are leg_left_1_link, not l_…");
+        for (l, r) in [
+            ("leg_left_1_link", "leg_right_1_link"),
+            ("leg_left_6_link", "leg_right_6_link"),
+            ("arm_left_1_link", "arm_right_1_link"),
+            ("arm_left_7_link", "arm_right_7_link"),
+        ] {
+            assert!(pairs.contains(&(l.into(), r.into())), "{l}/{r} paired: {pairs:?}");
+        }
+        // Every pair is left/right by name too (the structure finds no
+        // wrong pair), and no body is in two pairs.
+        for (l, r) in &pairs {
+            assert_eq!(l.replace("left", "right"), *r);
+        }
+        let mut seen: Vec<usize> = sym.pairs.iter().flat_map(|&(l, r)| [l, r]).collect();
+        seen.sort_unstable();
+        seen.dedup();
+        assert_eq!(seen.len(), 2 * sym.pairs.len());
+        assert_eq!(sym.t.ncols(), layout.len() - 4 * sym.pairs.len());
+    }
+
+    #[test]
+    fn estimate_com_bound_is_a_bound_on_the_com() {
+        // Two bodies; the data put body 1 (10 g) with its CoM 2 m from its
+        // box centre. A box on m·c scaled by the mass bound (the old
+        // `Bounds::from_prior` radius) lets it through; `bounded_com` keeps
+        // |c − centre| ≤ radius per axis.
+        let layout = ParamLayout {
+            nbodies: 2,
+            with_inertia: false,
+        };
+        let mut g = rng(7);
+        let a = rand_mat(&mut g, 40, 8);
+        let truth = DVector::from_vec(vec![5.0, 0.5, 0.1, -0.2, 0.01, 0.02, 0.0, 0.0]);
+        let b = &a * &truth;
+        let f = Factored::new(&a, &b).unwrap();
+        let mut lo = DVector::from_element(8, -10.0);
+        let mut hi = DVector::from_element(8, 10.0);
+        (lo[0], hi[0], lo[4], hi[4]) = (1e-3, 15.0, 1e-3, 3.0);
+        // The old radius bound, |m·c|_k ≤ m_hi · 0.5.
+        for k in 1..4 {
+            (lo[k], hi[k], lo[4 + k], hi[4 + k]) = (-7.5, 7.5, -1.5, 1.5);
+        }
+        let bounds = Bounds { lo, hi };
+        let prior = DVector::from_vec(vec![4.0, 0.4, 0.0, 0.0, 0.01, 0.0, 0.0, 0.0]);
+        let com = ComBox {
+            center: vec![[0.1, 0.0, 0.0], [0.0; 3]],
+            radius: 0.5,
+        };
+        let old = bounded(&f, &bounds, 1e6, &prior).unwrap();
+        let new = bounded_com(&f, &bounds, &layout, &com, 1e6, &prior, None).unwrap();
+        let (w_old, w_new) = (com.worst(&layout, &old.phi), com.worst(&layout, &new.phi));
+        println!(
+            "estimate CoM bound: box on m·c gives |c − centre| up to {:.3} m (body {}), bounded_com {:.6} m; cost {:.3e} vs {:.3e}",
+            w_old.0, w_old.1, w_new.0, old.cost, new.cost
+        );
+        assert!(w_old.0 > 1.0, "the data pull the CoM out: {}", w_old.0);
+        assert!(w_new.0 <= 0.5 + 1e-12, "{}", w_new.0);
+        assert!(new.phi[0] > 4.9 && new.phi[0] < 5.1, "body 0 fits: {}", new.phi[0]);
+        // A bound that does not bind changes nothing.
+        let wide = ComBox {
+            center: com.center.clone(),
+            radius: 3.0,
+        };
+        let free = bounded_com(&f, &bounds, &layout, &wide, 1e6, &prior, None).unwrap();
+        assert!((&free.phi - &truth).norm() < 1e-8, "{}", (&free.phi - &truth).norm());
     }
 
     #[test]

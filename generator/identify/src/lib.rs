@@ -14,6 +14,8 @@
 //!   left/right symmetry constraint, and the lecture's results table;
 //! - [`calibration`]: joint-angle offsets from IMU and feet-flat,
 //!   feet-parallel constraints;
+//! - [`placement_calibration`]: joint-angle offsets from a logged base
+//!   pose and known contact placements;
 //! - [`log`]: the JSON log format and filtered differentiation;
 //! - [`synthetic`]: a "true" humanoid and constraint-consistent excitation
 //!   with both feet held, for validation;
@@ -26,6 +28,7 @@ pub mod calibration;
 pub mod estimate;
 pub mod log;
 pub mod partial;
+pub mod placement_calibration;
 pub mod regressor;
 pub mod synthetic;
 pub mod urdf_write;

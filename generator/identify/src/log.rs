@@ -11,7 +11,8 @@
 //!       "v": [..], "tau": [..], "wrenches": [[fx, fy, fz, nx, ny, nz], [..]],
 //!       "imu": [qx, qy, qz, qw] }
 //!   ],
-//!   "calibration": [ { "joints": [θ₁, …], "imu": [qx, qy, qz, qw] } ]
+//!   "calibration": [ { "joints": [θ₁, …], "imu": [qx, qy, qz, qw] } ],
+//!   "placements": [[x, y, z, qx, qy, qz, qw], [..]]
 //! }
 //! ```
 //!
@@ -37,7 +38,11 @@
 //!   measured joint angles (dim NQ − 7) and IMU orientation. When absent,
 //!   the calibration uses the `samples` that have an `imu` (held feet:
 //!   flat and parallel too, but one placement only, which leaves most
-//!   offsets unidentifiable, see [`super::calibration`]).
+//!   offsets unidentifiable, see [`super::calibration`]);
+//! - `placements` (optional): the known world placement of each
+//!   `contacts` frame, held throughout the log (feet at marked spots);
+//!   with the base pose in `q` from motion capture the offsets follow
+//!   from the kinematics ([`super::placement_calibration`]).
 //!
 //! Filtered differentiation: at each sample a quadratic is fitted by least
 //! squares to `q_j ⊖ q_c` over the `2k + 1` samples around it (a
@@ -98,6 +103,12 @@ pub struct Log {
     /// Static calibration poses, optional.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub calibration: Vec<CalibrationPose>,
+    /// Known world placements `[x, y, z, qx, qy, qz, qw]` of the
+    /// `contacts` frames, held during the whole log (optional; with a
+    /// logged base pose they make the offsets observable from the
+    /// kinematics alone, see [`crate::placement_calibration`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub placements: Option<Vec<[f64; 7]>>,
 }
 
 fn log_err(source: &str, reason: impl Into<String>) -> IdentifyError {
@@ -161,6 +172,71 @@ pub fn differentiate(
         out.push((v, a));
     }
     Ok((half_window, out))
+}
+
+/// Default cut-off (Hz) of the filtered differentiation
+/// ([`half_window_for_cutoff`]): a decade above the excitation of the
+/// synthetic trials (squats, sways and arm motions of 0.1–0.6 Hz), where
+/// the fit's second derivative is still within 1 % of the true one.
+pub const DEFAULT_CUTOFF_HZ: f64 = 4.0;
+
+/// The −3 dB frequency (Hz) of the second derivative of the quadratic fit
+/// of [`differentiate`] over `2k + 1` samples at period `dt`: the
+/// frequency `f` at which the fit's `θ̈` of `cos(2πf t)` at the window
+/// centre is `1/√2` of the true `−(2πf)²`. Computed from the fit's own
+/// weights, `θ̈ = Σ_j w_j q_j` with `w_j = 2 (j² − k(k+1)/3) / (dt² S)`,
+/// `S = Σ_j (j² − k(k+1)/3)²` (the Savitzky–Golay second-derivative
+/// filter), by bisection on the response `Σ_j w_j cos(2πf j dt) / (−(2πf)²)`,
+/// which decreases from 1 at `f = 0`.
+pub fn second_derivative_cutoff(k: usize, dt: f64) -> f64 {
+    let kk = k as f64;
+    let mean = kk * (kk + 1.0) / 3.0;
+    let s: f64 = (-(k as i64)..=k as i64).map(|j| ((j * j) as f64 - mean).powi(2)).sum();
+    let response = |f: f64| {
+        let w = 2.0 * std::f64::consts::PI * f;
+        let est: f64 = (-(k as i64)..=k as i64)
+            .map(|j| 2.0 * ((j * j) as f64 - mean) / (dt * dt * s) * (w * j as f64 * dt).cos())
+            .sum();
+        est / (-w * w)
+    };
+    let target = std::f64::consts::FRAC_1_SQRT_2;
+    // The response first falls below 1/√2 before the fit's window spans
+    // one period of f (f < 1 / (2k·dt)).
+    let (mut lo, mut hi) = (1e-9 / dt, 1.0 / (2.0 * kk.max(1.0) * dt));
+    for _ in 0..100 {
+        let mid = 0.5 * (lo + hi);
+        if response(mid) > target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The smallest half window `k ≥ 1` whose second-derivative cut-off
+/// ([`second_derivative_cutoff`]) is at or below `cutoff_hz` at the
+/// median sampling period of `t`: the window follows the sampling rate,
+/// so the differentiated noise does not grow with it (at 500 Hz a half
+/// window of 3 passes noise up to ~100 Hz into θ̈). Errors name `source`.
+pub fn half_window_for_cutoff(t: &[f64], cutoff_hz: f64, source: &str) -> Result<usize, IdentifyError> {
+    if !(cutoff_hz > 0.0 && cutoff_hz.is_finite()) {
+        return Err(IdentifyError::InvalidOption(format!(
+            "differentiation cut-off {cutoff_hz} Hz must be positive"
+        )));
+    }
+    let mut d: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    if d.is_empty() || d.iter().any(|x| !(*x > 0.0)) {
+        return Err(log_err(source, "needs at least two samples with increasing times"));
+    }
+    d.sort_by(f64::total_cmp);
+    let dt = d[d.len() / 2];
+    let max_k = (t.len().saturating_sub(1) / 2).max(1);
+    let mut k = 1;
+    while k < max_k && second_derivative_cutoff(k, dt) > cutoff_hz {
+        k += 1;
+    }
+    Ok(k)
 }
 
 /// The identification samples and force split of a log: `v` from the log
@@ -373,6 +449,7 @@ mod tests {
         };
         let traj = held_feet_trajectory(&model, &exc).unwrap();
         let log = Log {
+            placements: None,
             contacts: vec!["l_sole".into(), "r_sole".into()],
             measured_joints: Some(vec!["l_knee_pitch".into()]),
             calibration: vec![CalibrationPose {
@@ -411,6 +488,7 @@ mod tests {
         };
         let traj = held_feet_trajectory(&model, &exc).unwrap();
         let mut log = Log {
+            placements: None,
             contacts: vec![],
             measured_joints: None,
             calibration: vec![],
@@ -461,6 +539,7 @@ mod tests {
         let model = humanoid();
         let mut q = model.neutral();
         let log = Log {
+            placements: None,
             contacts: vec![],
             measured_joints: None,
             calibration: vec![],
@@ -487,6 +566,7 @@ mod tests {
         assert!(e.contains("run.json") && e.contains("sample 1"), "{e}");
         q.pop();
         let log = Log {
+            placements: None,
             samples: vec![LogSample {
                 t: 0.0,
                 q,

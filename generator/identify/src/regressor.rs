@@ -316,6 +316,52 @@ pub(crate) mod tests {
         load(path, &LoadOptions::default()).expect("humanoid38 loads")
     }
 
+    /// talos_reduced from example-robot-data (`$EXAMPLE_ROBOT_DATA`, else
+    /// the oracle venv of `tests/oracle`): its path, text and model. In CI
+    /// (`CI` set) a missing data set fails the test; elsewhere the test is
+    /// skipped with a loud message.
+    pub(crate) fn talos_reduced() -> Option<(String, String, Model)> {
+        let mut dirs: Vec<std::path::PathBuf> = std::env::var_os("EXAMPLE_ROBOT_DATA")
+            .map(Into::into)
+            .into_iter()
+            .collect();
+        let lib = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/oracle/.venv/lib");
+        if let Ok(rd) = std::fs::read_dir(&lib) {
+            for e in rd.flatten() {
+                dirs.push(
+                    e.path()
+                        .join("site-packages/cmeel.prefix/share/example-robot-data/robots"),
+                );
+            }
+        }
+        let Some(path) = dirs
+            .iter()
+            .map(|d| d.join("talos_data/robots/talos_reduced.urdf"))
+            .find(|p| p.is_file())
+        else {
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "example-robot-data not found in CI (set EXAMPLE_ROBOT_DATA)"
+            );
+            eprintln!("\n!!!!!!!! SKIPPED: example-robot-data not found (set EXAMPLE_ROBOT_DATA) — talos_reduced test NOT RUN !!!!!!!!\n");
+            return None;
+        };
+        let path = path.to_str().expect("utf-8 path").to_string();
+        let text = std::fs::read_to_string(&path).expect("talos_reduced.urdf reads");
+        let model = load(&path, &LoadOptions::default())
+            .or_else(|_| {
+                load(
+                    &path,
+                    &LoadOptions {
+                        lenient: true,
+                        ..Default::default()
+                    },
+                )
+            })
+            .expect("talos_reduced loads");
+        Some((path, text, model))
+    }
+
     fn random_state(model: &Model, seed: u64) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let mut g = tauforge_linalg::testutil::rng(seed);
         let mut q = model.neutral();

@@ -584,6 +584,9 @@ pub struct Noise {
     /// IMU orientation (rad): the logged orientation is the true one
     /// times `exp(n)`, `n` with this standard deviation per axis.
     pub imu: f64,
+    /// Logged base pose (motion capture): position (m) and orientation
+    /// (rad, `R·exp(n)`) with this standard deviation per axis.
+    pub base: f64,
     /// Seed.
     pub seed: u64,
 }
@@ -656,7 +659,8 @@ fn imu_frame(model: &Model) -> Result<usize, IdentifyError> {
 /// The log a robot with sensors `noise` writes of `trial` (log period
 /// `dt`): `q` with the joint angles as measured, `θ_true − δ` plus
 /// encoder noise, and the base pose as the robot's state estimator gives
-/// it (here the true one: the estimator is not simulated); the noisy
+/// it (the true one plus `noise.base`: motion capture); the sole
+/// placements (held, so those of the first sample); the noisy
 /// torques and sole wrenches of the trial; the pelvis IMU's orientation
 /// with noise. `measured_joints` names the joints whose torque is
 /// measured (`None`: all).
@@ -672,9 +676,40 @@ pub fn to_log(
     let mut g = SplitMix::new(noise.seed ^ 0x5E45_0A5E);
     let mut data = Data::<f64>::new(model);
     let mut samples = Vec::with_capacity(trial.samples.len());
+    let contacts = soles(model)?;
+    let placements = match trial.samples.first() {
+        Some(s0) => {
+            forward_kinematics(model, &mut data, &s0.q);
+            Some(
+                contacts
+                    .iter()
+                    .map(|c| {
+                        let m = frame_placement(model, &data, c.frame());
+                        let r = tauforge::engine::configuration::rot_to_quat(&m.rot);
+                        [m.trans[0], m.trans[1], m.trans[2], r[0], r[1], r[2], r[3]]
+                    })
+                    .collect(),
+            )
+        }
+        None => None,
+    };
     for (k, s) in trial.samples.iter().enumerate() {
         let reading = imu_reading(model, &mut data, &s.q, imu, noise.imu, &mut g);
         let mut q = s.q.clone();
+        if noise.base > 0.0 {
+            for x in q.iter_mut().take(3) {
+                *x += noise.base * g.normal();
+            }
+            let n = [
+                noise.base * g.normal(),
+                noise.base * g.normal(),
+                noise.base * g.normal(),
+            ];
+            let (dr, _) = tauforge::engine::configuration::exp_se3(&[0.0; 3], &n);
+            let r = tauforge::engine::spatial::quat_to_rot(q[3], q[4], q[5], q[6]);
+            let quat = tauforge::engine::configuration::rot_to_quat(&tauforge::engine::spatial::mul_mm(&r, &dr));
+            q[3..7].copy_from_slice(&quat);
+        }
         for (j, x) in q.iter_mut().skip(7).enumerate() {
             *x -= truth.joint_offsets[j];
             *x += noise.encoder * g.normal();
@@ -698,6 +733,7 @@ pub fn to_log(
         measured_joints,
         calibration: Vec::new(),
         samples,
+        placements,
     })
 }
 
@@ -948,6 +984,7 @@ mod tests {
         torque: 0.2,
         encoder: 2e-5,
         imu: 1.7e-4,
+        base: 0.0,
         seed: 0,
     };
 
@@ -1298,7 +1335,17 @@ mod tests {
         }
         let sym = Symmetry::new(&s.cad, &s.layout);
         let held: Vec<&Projected> = s.held_out.iter().collect();
-        let table = results_table(&s.layout, &s.train, &held, &prior, &bounds, &sym, &[1e6, 1e3, 1e2]).unwrap();
+        let table = results_table(
+            &s.layout,
+            &s.train,
+            &held,
+            &prior,
+            &bounds,
+            None,
+            &sym,
+            &[1e6, 1e3, 1e2],
+        )
+        .unwrap();
         println!("{}", table.markdown());
         for e in &table.entries {
             if e.method == Method::Gradient {

@@ -7,7 +7,9 @@
 //! A body of the model may lump several URDF links (fixed joints). The
 //! change `δ = identified − CAD` of the body's `(m, m·c)` goes to the
 //! body's own link (whose frame is the body frame); merged links keep their
-//! CAD values. The new link inertial is written with its centre of mass
+//! CAD values, so an identified body must weigh more than its merged links
+//! ([`merged_link_masses`]; the estimator's bounds are on bodies,
+//! [`crate::estimate::Bounds::for_bodies`]). The new link inertial is written with its centre of mass
 //! `c = (m·c)/m` and `rpy = 0`; its rotational inertia about the CoM is
 //! the CAD one scaled by the mass ratio when the inertias were not
 //! identified (the lecture omits them), or else the one implied by the
@@ -80,6 +82,33 @@ fn link_inertia(
     )))
 }
 
+/// Per body of `model` (parsed from `text`, named `file`), the total URDF
+/// mass of the links merged into it by fixed joints other than its own
+/// link: the part of the body's mass the writer leaves where it is
+/// ([`write_inertials`]), so a body's identified mass must exceed it
+/// ([`crate::estimate::Bounds::for_bodies`]).
+pub fn merged_link_masses(text: &str, file: &str, model: &Model) -> Result<Vec<f64>, IdentifyError> {
+    use tauforge::model::FrameKind;
+    let doc = roxmltree::Document::parse(text).map_err(|e| urdf_err(file, "robot", e.to_string()))?;
+    let mut out = vec![0.0; model.nbodies()];
+    for frame in &model.frames {
+        let Some(b) = frame.body else { continue };
+        if frame.kind != FrameKind::Link || model.bodies[b].link_name == frame.name {
+            continue;
+        }
+        let Some(link) = doc
+            .descendants()
+            .find(|x| x.has_tag_name("link") && x.attribute("name") == Some(frame.name.as_str()))
+        else {
+            continue;
+        };
+        if let Some((i, _)) = link_inertia(link, file, &frame.name)? {
+            out[b] += i.mass;
+        }
+    }
+    Ok(out)
+}
+
 /// The URDF text `text` (named `file` in errors) with the inertials of
 /// `identified` in place of those of `cad` (same kinematics; see the module
 /// doc). `inertia_identified` selects how the rotational inertia is
@@ -127,7 +156,12 @@ pub fn write_inertials(
             return Err(urdf_err(
                 file,
                 &format!("link {name}"),
-                format!("identified mass {m} is not positive"),
+                format!(
+                    "identified body mass {} leaves {m} kg for the link after the {} kg of the links fixed to it \
+                     (bound the body masses by the fixed links' masses: Bounds::for_bodies)",
+                    n.mass,
+                    c.mass - old.mass
+                ),
             ));
         }
         let h = [old.h[0] + dh[0], old.h[1] + dh[1], old.h[2] + dh[2]];
@@ -398,6 +432,92 @@ mod tests {
         assert!(e.contains("joint nope") && e.contains(path), "{e}");
     }
 
+    /// Every body of talos_reduced at its lower mass bound (the estimate of
+    /// issue 17 put leg_right_6_link at 1 g, with its 10 g sole fixed to
+    /// it): link-wise bounds make the writer fail, body-wise bounds write a
+    /// URDF whose every link mass is positive and whose bodies have the
+    /// bound masses.
+    #[test]
+    fn urdf_write_body_bounds_keep_every_link_mass_positive() {
+        use crate::estimate::Bounds;
+        use crate::regressor::{parameters, with_parameters, ParamLayout};
+        let Some((path, text, cad)) = crate::regressor::tests::talos_reduced() else {
+            return;
+        };
+        let layout = ParamLayout::new(&cad, false);
+        let fixed = merged_link_masses(&text, &path, &cad).unwrap();
+        let name = |b: usize| cad.bodies[b].link_name.as_str();
+        let heavy: Vec<(&str, f64)> = (0..cad.nbodies())
+            .filter(|&b| fixed[b] > 0.0)
+            .map(|b| (name(b), fixed[b]))
+            .collect();
+        println!("urdf_write: talos_reduced bodies with massive fixed links: {heavy:?}");
+        let r6 = cad
+            .bodies
+            .iter()
+            .position(|b| b.link_name == "leg_right_6_link")
+            .unwrap();
+        assert!(
+            (fixed[r6] - 0.01).abs() < 1e-12,
+            "right_sole_link's 10 g: {}",
+            fixed[r6]
+        );
+        let at_lower = |b: &Bounds| {
+            let mut phi = parameters(&cad, &layout);
+            for i in 0..cad.nbodies() {
+                let m0 = phi[layout.mass(i)];
+                let m = b.lo[layout.mass(i)];
+                for k in 0..3 {
+                    // Keep each body's CoM.
+                    phi[layout.h(i, k)] *= if m0 > 0.0 { m / m0 } else { 0.0 };
+                }
+                phi[layout.mass(i)] = m;
+            }
+            with_parameters(&cad, &layout, &phi).unwrap()
+        };
+        let old = Bounds::from_prior(&cad, &layout, 1e-3, 3.0, 0.5);
+        let e = write_inertials(&text, &path, &cad, &at_lower(&old), false)
+            .unwrap_err()
+            .to_string();
+        println!("urdf_write with link-wise bounds: {e}");
+        assert!(e.contains("leaves"), "{e}");
+        let new = Bounds::for_bodies(&cad, &layout, 1e-3, 3.0, &fixed).unwrap();
+        let ident = at_lower(&new);
+        let out = write_inertials(&text, &path, &cad, &ident, false).unwrap();
+        let doc = roxmltree::Document::parse(&out).unwrap();
+        // The bodies' own links, which take the change (the fixed links
+        // keep their CAD masses, some of them zero).
+        let min_link = cad
+            .bodies
+            .iter()
+            .map(|b| {
+                let link = doc
+                    .descendants()
+                    .find(|x| x.has_tag_name("link") && x.attribute("name") == Some(b.link_name.as_str()))
+                    .unwrap();
+                link_inertia(link, &path, &b.link_name)
+                    .unwrap()
+                    .map(|i| i.0.mass)
+                    .unwrap_or(0.0)
+            })
+            .fold(f64::MAX, f64::min);
+        let back = parse(
+            &out,
+            "identified.urdf",
+            &LoadOptions {
+                lenient: true,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let worst = (0..cad.nbodies())
+            .map(|b| (back.bodies[b].inertia.mass - ident.bodies[b].inertia.mass).abs())
+            .fold(0.0, f64::max);
+        println!("urdf_write with body bounds: smallest written mass of a body's own link {min_link} kg, worst body mass error {worst:.1e}");
+        assert!(min_link > 0.0);
+        assert!(worst < 1e-12, "{worst}");
+    }
+
     #[test]
     fn urdf_write_rejects_negative_mass() {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/robots/humanoid38.urdf");
@@ -406,9 +526,6 @@ mod tests {
         let mut bad = cad.clone();
         bad.bodies[3].inertia.mass = -1.0;
         let e = write_inertials(&text, path, &cad, &bad, false).unwrap_err().to_string();
-        assert!(
-            e.contains(&cad.bodies[3].link_name) && e.contains("not positive"),
-            "{e}"
-        );
+        assert!(e.contains(&cad.bodies[3].link_name) && e.contains("leaves"), "{e}");
     }
 }
