@@ -505,6 +505,186 @@ mod tests {
         calibration_log, calibration_poses, log_trial, to_log, true_robot, Excitation, Noise, PoseRanges,
     };
 
+    /// The worst error (°) of the offsets read back from the written joint
+    /// origins (`R_CADᵀ R_new = Rot(axis, δ)`) and the number of true
+    /// offsets.
+    fn written_offset_error(
+        cad: &tauforge::model::Model,
+        back: &tauforge::model::Model,
+        truth: &tauforge_identify::synthetic::TrueRobot,
+    ) -> (f64, usize) {
+        let mut worst = 0.0f64;
+        let mut moved = 0;
+        for (b, body) in cad.bodies.iter().enumerate() {
+            if let JointKind::Revolute { axis, .. } = body.kind {
+                let (r0, r1) = (&body.placement.rot, &back.bodies[b].placement.rot);
+                let rel = tauforge::engine::spatial::mul_mtm(r0, r1);
+                let w = tauforge::engine::configuration::log_so3(&rel);
+                let d = w[0] * axis[0] + w[1] * axis[1] + w[2] * axis[2];
+                let t = truth.joint_offsets[body.idx_q - 7];
+                if t != 0.0 {
+                    moved += 1;
+                }
+                worst = worst.max((d - t).abs().to_degrees());
+            }
+        }
+        (worst, moved)
+    }
+
+    /// Three held-feet logs of humanoid38's true robot (motion capture
+    /// 1e-4 m / 1e-4 rad, encoders 1e-4 rad, no calibration poses), written
+    /// to `dir`: one to identify, two to validate.
+    fn held_feet_logs(dir: &std::path::Path) -> (tauforge_identify::synthetic::TrueRobot, Vec<std::path::PathBuf>) {
+        let cad = humanoid();
+        let truth = true_robot(&cad, 1, 0.02);
+        let mut paths = Vec::new();
+        for k in 0..3 {
+            let exc = Excitation {
+                duration: 4.0,
+                ..Excitation::trial(31 + k)
+            };
+            let noise = Noise {
+                force: 2.0,
+                moment: 0.2,
+                torque: 0.5,
+                encoder: 1e-4,
+                imu: 1.7e-4,
+                base: 1e-4,
+                seed: 40 + k,
+            };
+            let trial = log_trial(&truth.model, &exc, &noise).unwrap();
+            let log = to_log(&truth, &trial, exc.dt, &noise, None).unwrap();
+            assert!(log.placements.is_some() && log.calibration.is_empty());
+            let p = dir.join(format!("held{k}.json"));
+            std::fs::write(&p, serde_json::to_string(&log).unwrap()).unwrap();
+            paths.push(p);
+        }
+        (truth, paths)
+    }
+
+    /// Held feet at known placements and a logged base pose: the offsets
+    /// come from the kinematics (the IMU path on the same log leaves most
+    /// of them unobservable: over 1° off). `--validate` takes the two
+    /// held-out logs; the report names them and the chosen window.
+    #[test]
+    fn identify_cli_calibrates_from_placements_and_validates_on_separate_logs() {
+        let dir = std::env::temp_dir().join(format!("tauforge-identify-pl-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let (truth, logs) = held_feet_logs(&dir);
+        let cad = humanoid();
+        let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/robots/humanoid38.urdf");
+        let (out, rep) = (dir.join("identified.urdf"), dir.join("report.md"));
+        let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+        crate::run([
+            "tauforge".to_string(),
+            "identify".into(),
+            urdf.into(),
+            "--log".into(),
+            s(&logs[0]),
+            "--validate".into(),
+            s(&logs[1]),
+            s(&logs[2]),
+            "--out".into(),
+            s(&out),
+            "--report".into(),
+            s(&rep),
+        ])
+        .unwrap();
+        let back = load(&out, &LoadOptions::default()).unwrap();
+        let (worst, moved) = written_offset_error(&cad, &back, &truth);
+        let report = std::fs::read_to_string(&rep).unwrap();
+        let line = |key: &str| report.lines().find(|l| l.contains(key)).unwrap_or("").to_string();
+        println!(
+            "identify CLI, placements: {moved} offsets, worst written-offset error {worst:.4}°; {}; {}; mass {:.3} kg vs true {:.3}",
+            line("known contact placements"),
+            line("differentiation"),
+            back.total_mass(),
+            truth.model.total_mass()
+        );
+        assert_eq!(moved, 12);
+        assert!(worst < 0.1, "offsets within 0.1°: {worst}");
+        assert_eq!(report.matches("- cross-validation: ").count(), 2, "{report}");
+        assert!(report.contains(&format!("on {}", s(&logs[2]))), "{report}");
+        assert!(report.contains("cross validation (2)"), "{report}");
+        assert!(line("differentiation").contains("cut-off"), "{report}");
+        // The same log without the placements goes the IMU way: worse.
+        let mut log: tauforge_identify::log::Log =
+            serde_json::from_str(&std::fs::read_to_string(&logs[0]).unwrap()).unwrap();
+        log.placements = None;
+        let imu_log = dir.join("imu.json");
+        std::fs::write(&imu_log, serde_json::to_string(&log).unwrap()).unwrap();
+        crate::run(["tauforge", "identify", urdf, "--log", &s(&imu_log), "--out", &s(&out)]).unwrap();
+        let back = load(&out, &LoadOptions::default()).unwrap();
+        let (worst_imu, _) = written_offset_error(&cad, &back, &truth);
+        println!("identify CLI, same log by the IMU: worst written-offset error {worst_imu:.4}°");
+        assert!(worst_imu > 10.0 * worst, "{worst_imu} vs {worst}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// A missing IMU frame is an error naming it (it used to skip the
+    /// calibration with one line in the report), unless `--no-calibrate`.
+    #[test]
+    fn identify_cli_missing_imu_frame_is_an_error() {
+        let dir = std::env::temp_dir().join(format!("tauforge-identify-imu-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let cad = humanoid();
+        let truth = true_robot(&cad, 1, 0.02);
+        let exc = Excitation {
+            duration: 1.0,
+            ..Excitation::trial(5)
+        };
+        let noise = Noise {
+            force: 2.0,
+            moment: 0.2,
+            torque: 0.5,
+            encoder: 1e-4,
+            imu: 1.7e-4,
+            base: 1e-4,
+            seed: 3,
+        };
+        let trial = log_trial(&truth.model, &exc, &noise).unwrap();
+        let mut log = to_log(&truth, &trial, exc.dt, &noise, None).unwrap();
+        log.placements = None;
+        let (lp, out) = (dir.join("log.json"), dir.join("identified.urdf"));
+        std::fs::write(&lp, serde_json::to_string(&log).unwrap()).unwrap();
+        let urdf = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/robots/humanoid38.urdf");
+        let (l, o) = (lp.to_str().unwrap(), out.to_str().unwrap());
+        let e = crate::run([
+            "tauforge",
+            "identify",
+            urdf,
+            "--log",
+            l,
+            "--out",
+            o,
+            "--imu-frame",
+            "nope",
+        ])
+        .unwrap_err()
+        .to_string();
+        println!("identify CLI, missing IMU frame: {e}");
+        assert!(
+            e.contains("humanoid38.urdf") && e.contains("\"nope\"") && e.contains("--no-calibrate"),
+            "{e}"
+        );
+        assert!(!out.exists());
+        crate::run([
+            "tauforge",
+            "identify",
+            urdf,
+            "--log",
+            l,
+            "--out",
+            o,
+            "--imu-frame",
+            "nope",
+            "--no-calibrate",
+        ])
+        .unwrap();
+        assert!(out.exists());
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
     /// The whole workflow on a true robot with joint offsets: a log with
     /// measured (offset, noisy) angles, the pelvis IMU and 40 calibration
     /// poses → `tauforge identify` → a URDF whose offsets, read back from
@@ -535,6 +715,8 @@ mod tests {
             .map(|s| s.to_string())
             .collect();
         let mut log = to_log(&truth, &trial, exc.dt, &noise, Some(legs)).unwrap();
+        // The IMU path: no known contact placements.
+        log.placements = None;
         let poses = calibration_poses(&truth.model, 40, 3, &PoseRanges::default()).unwrap();
         log.calibration = calibration_log(&truth, &poses, &noise).unwrap();
         let dir = std::env::temp_dir().join(format!("tauforge-identify-{}", std::process::id()));
@@ -556,22 +738,7 @@ mod tests {
         .unwrap();
         let back = load(&out, &LoadOptions::default()).unwrap();
         let (m, mt) = (back.total_mass(), truth.model.total_mass());
-        // δ read back from the written joint origins: R_CADᵀ R_new = Rot(axis, δ).
-        let mut worst = 0.0f64;
-        let mut moved = 0;
-        for (b, body) in cad.bodies.iter().enumerate() {
-            if let JointKind::Revolute { axis, .. } = body.kind {
-                let (r0, r1) = (&body.placement.rot, &back.bodies[b].placement.rot);
-                let rel = tauforge::engine::spatial::mul_mtm(r0, r1);
-                let w = tauforge::engine::configuration::log_so3(&rel);
-                let d = w[0] * axis[0] + w[1] * axis[1] + w[2] * axis[2];
-                let t = truth.joint_offsets[body.idx_q - 7];
-                if t != 0.0 {
-                    moved += 1;
-                }
-                worst = worst.max((d - t).abs().to_degrees());
-            }
-        }
+        let (worst, moved) = written_offset_error(&cad, &back, &truth);
         println!(
             "identify CLI: written URDF mass {m:.3} kg, truth {mt:.3} kg, CAD {:.3} kg; {moved} offsets, worst written-offset error {worst:.4}°",
             cad.total_mass()

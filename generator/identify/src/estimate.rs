@@ -428,7 +428,8 @@ impl ComBox {
 /// estimate, `|h_k − m·center_k| ≤ radius·m` becomes the box `h_k ∈
 /// [m̄(center_k − radius), m̄(center_k + radius)]` (intersected with
 /// `bounds`), which [`bounded`] solves; `m̄` is updated and the loop ends
-/// when no mass moves by more than 1e-9 of itself (at most 50 rounds).
+/// when no mass moves by more than 1e-6 of itself (at most 20 rounds; on
+/// humanoid38's logs it settles to ~1e-7 in 8 rounds, then alternates).
 /// The last estimate's first moments are then clamped into the box of its
 /// own masses, so the bound holds exactly (the clamp moves them by the
 /// last round's mass change times the box size). With `sym`, `f` is the
@@ -486,7 +487,7 @@ pub fn bounded_com(
     };
     let mut phi = bounds.project(start);
     let (mut iterations, mut fit) = (0, None);
-    for _ in 0..50 {
+    for _ in 0..20 {
         let b = boxes(&phi);
         let (next, g) = match sym {
             Some(s) => {
@@ -514,7 +515,7 @@ pub fn bounded_com(
             .fold(0.0, f64::max);
         phi = next;
         fit = Some(g);
-        if change < 1e-9 {
+        if change < 1e-6 {
             break;
         }
     }

@@ -197,8 +197,11 @@ pub fn calibrate_from_placements(
         for i in 0..nu {
             delta[i] += step[i];
         }
+        let c0 = cost(&r);
         r = res(&delta);
-        if step.amax() < 1e-10 {
+        // Converged: a tiny step, or no decrease left (the noise floor of
+        // the central-difference Jacobian).
+        if step.amax() < 1e-10 || cost(&r) > c0 * (1.0 - 1e-9) {
             break;
         }
     }
