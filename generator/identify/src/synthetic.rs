@@ -1189,11 +1189,23 @@ mod tests {
     /// number (so at most 3 % of the prior's error there reaches it).
     const IDENT_TOL: f64 = 1e-3;
 
-    /// Compares an estimate with the truth: total mass within 1 %, the
-    /// identifiable link masses within 5 % and their identifiable CoM
-    /// components within 5 mm, the kept directions' relative error, and the
-    /// held-out residuals within twice the noise. `com_tol`: the bound on
-    /// the whole-body CoM error over held-out poses (`None`: printed only).
+    /// What held-feet data of humanoid38 cannot recover: no single body's
+    /// mass direction is near the kept subspace. The best score
+    /// `‖V_kᵀe_m‖²` is 0.268 (the forearms) at condition number 1e3, so
+    /// the "identifiable" set is empty; this bound asserts that claim (the
+    /// docs state it), and fails if the data start identifying a body.
+    const HUMANOID38_BEST_MASS_SCORE: f64 = 0.3;
+
+    /// Compares an estimate with the truth. What it can recover, asserted:
+    /// total mass within 1 %, the kept directions as a whole within 25 %,
+    /// the whole-body CoM over held-out poses within `com_tol` (`None`:
+    /// printed only), held-out force residuals within 1.1× the injected
+    /// noise's. What it cannot: individual body masses — every mass's
+    /// identifiability score is below `max_mass_score` (then the
+    /// "identifiable" set is empty and asserted to be); with
+    /// `max_mass_score ≥ 1 − IDENT_TOL` the set must be non-empty and its
+    /// masses within 25 %, their identifiable CoM components within 10 mm
+    /// (a check over an empty set fails).
     fn check_against_truth(
         s: &Setup,
         phi: &DVector<f64>,
@@ -1201,6 +1213,7 @@ mod tests {
         max_cond: f64,
         what: &str,
         com_tol: Option<f64>,
+        max_mass_score: f64,
     ) {
         let l = &s.layout;
         let tm: f64 = (0..l.nbodies).map(|b| phi[l.mass(b)]).sum();
@@ -1260,7 +1273,7 @@ mod tests {
         let held: Vec<f64> = s.held_out.iter().map(|p| rms_error(p, phi)).collect();
         println!(
             "{what}: total mass {tm:.3} kg vs true {tm_true:.3} (CAD {:.3}), err {:.4} %; kept {} of {} directions, \
-             their relative error {:.2e}, worst kept-part link mass error {:.2} % ({worst_pm_link}); whole-body CoM err on \
+             their relative error {:.2e}, kept-subspace part of the link-mass errors up to {:.2} % ({worst_pm_link}; not a per-link accuracy: the kept directions mix links); whole-body CoM err on \
              held-out poses {:.2} mm; identifiable (‖V_kᵀe_i‖² ≥ 1 − {IDENT_TOL:e}): {} link masses {qualify:?} (worst {:.2} %; \
              best scores {best:?}), {nc} CoM components (worst {:.2} mm); held-out RMS {held:.3?} vs noise RMS {:.3?}",
             s.cad.total_mass(),
@@ -1283,10 +1296,19 @@ mod tests {
         if let Some(tol) = com_tol {
             assert!(worst_com < tol, "whole-body CoM within {tol} m: {worst_com}");
         }
-        assert!(worst_m < 0.05, "identifiable masses within 5 %");
-        assert!(worst_c < 0.005, "identifiable CoMs within 5 mm");
+        let best_score = (0..l.nbodies).map(|b| score[l.mass(b)]).fold(0.0, f64::max);
+        if max_mass_score < 1.0 - IDENT_TOL {
+            assert!(
+                best_score < max_mass_score && qualify.is_empty(),
+                "no body mass identifiable: best score {best_score} (bound {max_mass_score}), {qualify:?}"
+            );
+        } else {
+            assert!(!qualify.is_empty(), "a check over no identifiable body");
+            assert!(worst_m < 0.25, "identifiable masses within 25 %: {worst_m}");
+            assert!(worst_c < 0.010, "identifiable CoMs within 10 mm: {worst_c}");
+        }
         for (h, n) in held.iter().zip(&s.noise_rms[1..]) {
-            assert!(*h <= 2.0 * n, "held-out error {h} > 2 × noise {n}");
+            assert!(*h <= 1.1 * n, "held-out error {h} > 1.1 × noise {n}");
         }
     }
 
@@ -1319,11 +1341,20 @@ mod tests {
             1e3,
             "legs measured, least squares (prior CAD), cond 1e3",
             None,
+            HUMANOID38_BEST_MASS_SCORE,
         );
         let bounds = Bounds::from_prior(&s.cad, &s.layout, 0.05, 3.0, 0.3);
         let g = bounded(&f, &bounds, 1e3, &prior).unwrap();
         println!("gradient: {} iterations, {} at bounds", g.iterations, g.active);
-        check_against_truth(&s, &g.phi, &f, 1e3, "legs measured, gradient, cond 1e3", Some(0.005));
+        check_against_truth(
+            &s,
+            &g.phi,
+            &f,
+            1e3,
+            "legs measured, gradient, cond 1e3",
+            Some(0.005),
+            HUMANOID38_BEST_MASS_SCORE,
+        );
         // The same from the uncalibrated logs: the offsets bias the fit.
         let fu = Factored::new(&s.uncalibrated[0].a, &s.uncalibrated[0].b).unwrap();
         let gu = bounded(&fu, &bounds, 1e3, &prior).unwrap();
@@ -1357,7 +1388,7 @@ mod tests {
         }
         let e = table.get(Method::Gradient, true, 1e3).unwrap();
         for (h, n) in e.errors[1..].iter().zip(&s.noise_rms[1..]) {
-            assert!(*h <= 2.0 * n, "symmetric gradient held-out {h} vs noise {n}");
+            assert!(*h <= 1.1 * n, "symmetric gradient held-out {h} vs noise {n}");
         }
     }
 
@@ -1374,6 +1405,14 @@ mod tests {
         );
         let bounds = Bounds::from_prior(&s.cad, &s.layout, 0.05, 3.0, 0.3);
         let g = bounded(&f, &bounds, 1e3, &prior).unwrap();
-        check_against_truth(&s, &g.phi, &f, 1e3, "base only, gradient, cond 1e3", Some(0.005));
+        check_against_truth(
+            &s,
+            &g.phi,
+            &f,
+            1e3,
+            "base only, gradient, cond 1e3",
+            Some(0.005),
+            HUMANOID38_BEST_MASS_SCORE,
+        );
     }
 }
