@@ -234,6 +234,9 @@ struct Fit {
     com: ComBox,
     sym: Symmetry,
     phi: DVector<f64>,
+    /// Per body, the share `‖V_kᵀ e_m‖²` of its mass direction in the
+    /// directions kept at the maximum condition number (1: identifiable).
+    mass_score: Vec<f64>,
 }
 
 /// The bounded gradient estimate from the (calibrated) logs (module doc).
@@ -285,12 +288,16 @@ fn fit(
     let bounds = Bounds::for_bodies(cad, &layout, MIN_MASS, MAX_MASS_FACTOR, fixed_mass)?;
     let com = ComBox::from_prior(cad, opts.com_bound);
     let sym = Symmetry::new(cad, &layout);
+    let full = Factored::new(&train.a, &train.b)?;
+    let vk = full.kept_directions(opts.max_cond);
+    let mass_score = (0..layout.nbodies)
+        .map(|b| vk.row(layout.mass(b)).norm_squared())
+        .collect();
     let phi = if opts.symmetric {
         let f = Factored::new(&(&train.a * &sym.t), &train.b)?;
         bounded_com(&f, &bounds, &layout, &com, opts.max_cond, &prior, Some(&sym))?.phi
     } else {
-        let f = Factored::new(&train.a, &train.b)?;
-        bounded_com(&f, &bounds, &layout, &com, opts.max_cond, &prior, None)?.phi
+        bounded_com(&full, &bounds, &layout, &com, opts.max_cond, &prior, None)?.phi
     };
     Ok(Fit {
         layout,
@@ -305,6 +312,7 @@ fn fit(
         com,
         sym,
         phi,
+        mass_score,
     })
 }
 
@@ -402,7 +410,7 @@ fn report_markdown(
     let vals: Vec<_> = val.iter().map(|v| &v.2).collect();
     let table = results_table(layout, train, &vals, prior, bounds, Some(com), sym, &[1e6, 1e3, 1e2])?;
     md.push_str(&table.markdown());
-    links_table(&mut md, cad, layout, prior, phi)?;
+    links_table(&mut md, cad, layout, prior, phi, &fit.mass_score)?;
     Ok(md)
 }
 
@@ -470,8 +478,9 @@ fn links_table(
     layout: &ParamLayout,
     prior: &DVector<f64>,
     phi: &DVector<f64>,
+    mass_score: &[f64],
 ) -> std::fmt::Result {
-    writeln!(md, "\n## Bodies\n\n| body (link) | CAD mass (kg) | identified (kg) | CAD CoM (m) | identified CoM (m) |\n|---|---|---|---|---|")?;
+    writeln!(md, "\n## Bodies\n\nScore: the share ‖V_kᵀe_m‖² of the body's mass direction in the directions kept at the maximum condition number (1: its mass is identifiable from this log; near 0: it stays near the CAD value).\n\n| body (link) | CAD mass (kg) | identified (kg) | CAD CoM (m) | identified CoM (m) | score |\n|---|---|---|---|---|---|")?;
     for (b, body) in cad.bodies.iter().enumerate() {
         let c0 = com_of(layout, prior, b);
         let c1 = com_of(layout, phi, b);
@@ -481,12 +490,13 @@ fn links_table(
         };
         writeln!(
             md,
-            "| {} | {:.3} | {:.3} | {} | {} |",
+            "| {} | {:.3} | {:.3} | {} | {} | {:.4} |",
             body.link_name,
             prior[layout.mass(b)],
             phi[layout.mass(b)],
             f(c0),
-            f(c1)
+            f(c1),
+            mass_score[b]
         )?;
     }
     Ok(())
@@ -618,6 +628,209 @@ mod tests {
         let (worst_imu, _) = written_offset_error(&cad, &back, &truth);
         println!("identify CLI, same log by the IMU: worst written-offset error {worst_imu:.4}°");
         assert!(worst_imu > 10.0 * worst, "{worst_imu} vs {worst}");
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// talos_reduced.urdf from example-robot-data (`$EXAMPLE_ROBOT_DATA`,
+    /// else the oracle venv); in CI (`CI` set) its absence fails the test,
+    /// elsewhere the test is skipped loudly.
+    fn talos_path() -> Option<String> {
+        let mut dirs: Vec<std::path::PathBuf> = std::env::var_os("EXAMPLE_ROBOT_DATA")
+            .map(Into::into)
+            .into_iter()
+            .collect();
+        let lib = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/oracle/.venv/lib");
+        if let Ok(rd) = std::fs::read_dir(&lib) {
+            for e in rd.flatten() {
+                dirs.push(
+                    e.path()
+                        .join("site-packages/cmeel.prefix/share/example-robot-data/robots"),
+                );
+            }
+        }
+        let found = dirs
+            .iter()
+            .map(|d| d.join("talos_data/robots/talos_reduced.urdf"))
+            .find(|p| p.is_file());
+        if found.is_none() {
+            assert!(std::env::var_os("CI").is_none(), "example-robot-data not found in CI");
+            eprintln!("\n!!!!!!!! SKIPPED: example-robot-data not found (set EXAMPLE_ROBOT_DATA) — talos_reduced identification NOT RUN !!!!!!!!\n");
+        }
+        found.map(|p| p.to_str().expect("utf-8 path").to_string())
+    }
+
+    /// Issue 17's data set, on a robot the pipeline was not tuned on:
+    /// talos_reduced as CAD; a true robot ≈1.5× heavier with CoMs shifted up
+    /// to 2 cm and leg offsets of 1°–3°; feet flat and held at known
+    /// placements; logs at 500 Hz with motion-capture base pose (1e-4 m,
+    /// 1e-4 rad), IMU, joint angles (1e-4 rad), leg torques (0.5 N·m), sole
+    /// wrenches (2 N, 0.2 N·m); one trial identifies, two are held out
+    /// (`--validate`), default flags. `TALOS_TRIAL_S` sets the trial length
+    /// (default 6 s; the issue's is 20 s).
+    #[test]
+    fn identify_cli_talos_reduced_targets() {
+        use tauforge_identify::rig::{rig_log, rig_trial, rig_true_robot, Rig, RigExcitation};
+        let Some(urdf) = talos_path() else { return };
+        let started = std::time::Instant::now();
+        let cad = load(&urdf, &LoadOptions::default()).unwrap();
+        let half_sitting = [
+            ("arm_left_1_joint", 0.25847),
+            ("arm_left_2_joint", 0.173046),
+            ("arm_left_4_joint", -0.525366),
+            ("arm_left_7_joint", 0.1),
+            ("arm_right_1_joint", -0.25847),
+            ("arm_right_2_joint", -0.173046),
+            ("arm_right_4_joint", -0.525366),
+            ("arm_right_7_joint", 0.1),
+            ("leg_left_3_joint", -0.411354),
+            ("leg_left_4_joint", 0.859395),
+            ("leg_left_5_joint", -0.448041),
+            ("leg_right_3_joint", -0.411354),
+            ("leg_right_4_joint", 0.859395),
+            ("leg_right_5_joint", -0.448041),
+        ];
+        let rig = Rig {
+            contacts: vec!["left_sole_link".into(), "right_sole_link".into()],
+            point_feet: false,
+            imu: Some("imu_link".into()),
+            initial: half_sitting.iter().map(|(n, x)| (n.to_string(), *x)).collect(),
+            base_amp: [0.02, 0.03, 0.04, 0.03, 0.05, 0.05],
+            joint_amp: 0.4,
+            limit_margin: 0.05,
+            freq: [0.1, 0.6],
+        };
+        let truth = rig_true_robot(&cad, &rig, 1, 0.02, 3.0).unwrap();
+        let duration: f64 = std::env::var("TALOS_TRIAL_S")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(6.0);
+        let dir = std::env::temp_dir().join(format!("tauforge-identify-talos-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let legs: Vec<String> = cad
+            .joint_names()
+            .iter()
+            .filter(|n| n.starts_with("leg_"))
+            .map(|s| s.to_string())
+            .collect();
+        let mut logs = Vec::new();
+        let mut noise_rms = Vec::new();
+        for k in 0..3u64 {
+            let exc = RigExcitation {
+                duration,
+                dt: 0.002,
+                substeps: 2,
+                seed: 70 + k,
+            };
+            let noise = Noise {
+                force: 2.0,
+                moment: 0.2,
+                torque: 0.5,
+                encoder: 1e-4,
+                imu: 1.7e-4,
+                base: 1e-4,
+                seed: 80 + k,
+            };
+            let trial = rig_trial(&truth.model, &rig, &exc, &noise).unwrap();
+            // The injected noise, as the identification sees it: RMS over
+            // the measured force rows (sole wrenches and leg torques).
+            let (mut ss, mut n) = (0.0, 0usize);
+            for (a, b) in trial.samples.iter().zip(&trial.clean) {
+                for (x, y) in a.wrenches.iter().zip(&b.wrenches) {
+                    ss += (x - y).powi(2);
+                    n += 1;
+                }
+            }
+            noise_rms.push((ss / n as f64).sqrt());
+            let log = rig_log(&truth, &rig, &trial, exc.dt, &noise, Some(legs.clone())).unwrap();
+            let p = dir.join(format!("talos{k}.json"));
+            std::fs::write(&p, serde_json::to_string(&log).unwrap()).unwrap();
+            logs.push(p);
+        }
+        let generated = started.elapsed().as_secs_f64();
+        let (out, rep) = (dir.join("identified.urdf"), dir.join("report.md"));
+        let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+        crate::run([
+            "tauforge".to_string(),
+            "identify".into(),
+            urdf.clone(),
+            "--log".into(),
+            s(&logs[0]),
+            "--validate".into(),
+            s(&logs[1]),
+            s(&logs[2]),
+            "--out".into(),
+            s(&out),
+            "--report".into(),
+            s(&rep),
+        ])
+        .unwrap();
+        let report = std::fs::read_to_string(&rep).unwrap();
+        let back = load(&out, &LoadOptions::default()).unwrap();
+        let (m, mt) = (back.total_mass(), truth.model.total_mass());
+        let (worst_off, moved) = written_offset_error(&cad, &back, &truth);
+        // Held-out force RMS from the report.
+        let held: Vec<f64> = report
+            .lines()
+            .filter(|l| l.trim_start().starts_with("cross-validation ") && l.contains("(CAD model"))
+            .filter_map(|l| l.split_whitespace().nth(1).and_then(|x| x.parse().ok()))
+            .collect();
+        // Per body: the report's score; the written URDF's body masses and
+        // CoMs against the truth.
+        let mut scored = Vec::new();
+        for line in report
+            .lines()
+            .filter(|l| l.starts_with("| ") && l.matches('|').count() == 7)
+        {
+            let cells: Vec<&str> = line.split('|').map(|c| c.trim()).collect();
+            if let (Some(b), Ok(score)) = (
+                cad.bodies.iter().position(|b| b.link_name == cells[1]),
+                cells[6].parse::<f64>(),
+            ) {
+                scored.push((b, score));
+            }
+        }
+        let mut ident = Vec::new();
+        let (mut worst_m, mut worst_c) = (0.0f64, 0.0f64);
+        for &(b, score) in &scored {
+            if score >= 0.999 {
+                let (i, t) = (&back.bodies[b].inertia, &truth.model.bodies[b].inertia);
+                let em = (i.mass - t.mass).abs() / t.mass;
+                let (ci, ct) = (i.com().unwrap(), t.com().unwrap());
+                let ec = (0..3).map(|k| (ci[k] - ct[k]).abs()).fold(0.0, f64::max);
+                worst_m = worst_m.max(em);
+                worst_c = worst_c.max(ec);
+                ident.push(format!(
+                    "{} {:.1}% {:.1}mm",
+                    cad.bodies[b].link_name,
+                    100.0 * em,
+                    1e3 * ec
+                ));
+            }
+        }
+        let line = |key: &str| report.lines().find(|l| l.contains(key)).unwrap_or("").to_string();
+        println!(
+            "identify talos_reduced ({duration} s trials at 500 Hz, {:.1} s to generate, {:.1} s in all): total mass {m:.3} kg vs true {mt:.3} (CAD {:.3}), error {:.3} %; \
+             {moved} offsets, worst error {worst_off:.4}°; held-out force RMS {held:.3?} vs injected wrench noise RMS {:.3?}; \
+             {} bodies with score ≥ 0.999: {ident:?} (worst mass {:.1} %, CoM {:.1} mm); {}; {}",
+            generated,
+            started.elapsed().as_secs_f64(),
+            cad.total_mass(),
+            100.0 * (m - mt).abs() / mt,
+            &noise_rms[1..],
+            ident.len(),
+            100.0 * worst_m,
+            1e3 * worst_c,
+            line("differentiation"),
+            line("symmetry")
+        );
+        assert_eq!(scored.len(), cad.nbodies(), "every body has a score in the report");
+        assert!((m - mt).abs() < 0.01 * mt, "total mass within 1 %: {m} vs {mt}");
+        assert_eq!(moved, 12);
+        assert!(worst_off < 0.1, "offsets within 0.1°: {worst_off}");
+        assert_eq!(held.len(), 2, "{report}");
+        for (h, n) in held.iter().zip(&noise_rms[1..]) {
+            assert!(*h <= 1.5 * n, "held-out RMS {h} within 1.5× the noise {n}");
+        }
         std::fs::remove_dir_all(&dir).ok();
     }
 

@@ -19,6 +19,9 @@
 //! - [`log`]: the JSON log format and filtered differentiation;
 //! - [`synthetic`]: a "true" humanoid and constraint-consistent excitation
 //!   with both feet held, for validation;
+//! - [`rig`]: the same for any floating-base robot and contacts (base
+//!   sway, free joints within limits, contact chains by inverse
+//!   kinematics, offsets and noise levels as options);
 //! - [`urdf_write`]: the identified inertials written back into the URDF.
 
 #![deny(missing_docs)]
@@ -30,6 +33,7 @@ pub mod log;
 pub mod partial;
 pub mod placement_calibration;
 pub mod regressor;
+pub mod rig;
 pub mod synthetic;
 pub mod urdf_write;
 
