@@ -704,7 +704,11 @@ mod tests {
             .ok()
             .and_then(|s| s.parse().ok())
             .unwrap_or(6.0);
-        let dir = std::env::temp_dir().join(format!("tauforge-identify-talos-{}", std::process::id()));
+        // TALOS_KEEP=DIR keeps the logs, URDF and report there.
+        let keep = std::env::var_os("TALOS_KEEP").map(std::path::PathBuf::from);
+        let dir = keep
+            .clone()
+            .unwrap_or_else(|| std::env::temp_dir().join(format!("tauforge-identify-talos-{}", std::process::id())));
         std::fs::create_dir_all(&dir).unwrap();
         let legs: Vec<String> = cad
             .joint_names()
@@ -808,6 +812,42 @@ mod tests {
             }
         }
         let line = |key: &str| report.lines().find(|l| l.contains(key)).unwrap_or("").to_string();
+        let mut by_score = scored.clone();
+        by_score.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let top: Vec<String> = by_score
+            .iter()
+            .take(12)
+            .map(|&(b, sc)| {
+                let (i, t) = (&back.bodies[b].inertia, &truth.model.bodies[b].inertia);
+                format!(
+                    "{} {sc:.3} {:.1}%",
+                    cad.bodies[b].link_name,
+                    100.0 * (i.mass - t.mass) / t.mass
+                )
+            })
+            .collect();
+        println!("identify talos_reduced: best mass scores (score, mass error) {top:?}");
+        let torso = cad.bodies.iter().position(|b| b.link_name == "torso_2_link").unwrap();
+        let (ti, tt) = (&back.bodies[torso].inertia, &truth.model.bodies[torso].inertia);
+        let (ci, ct) = (ti.com().unwrap(), tt.com().unwrap());
+        // The CoM bound (--com-bound 0.1 m about the CAD CoMs) holds on
+        // every written body.
+        let worst_bound = (0..cad.nbodies())
+            .filter_map(|b| Some((back.bodies[b].inertia.com()?, cad.bodies[b].inertia.com()?)))
+            .map(|(c, c0)| (0..3).map(|k| (c[k] - c0[k]).abs()).fold(0.0, f64::max))
+            .fold(0.0, f64::max);
+        println!(
+            "identify talos_reduced: torso_2_link mass {:.2} kg vs true {:.2}, CoM error {:.1} mm; largest |c − c_CAD| of a body {:.4} m",
+            ti.mass,
+            tt.mass,
+            1e3 * (0..3).map(|k| (ci[k] - ct[k]).abs()).fold(0.0, f64::max),
+            worst_bound
+        );
+        assert!(worst_bound <= 0.1 + 1e-9, "CoM bound: {worst_bound}");
+        // What this data cannot recover: no body's mass direction is near
+        // the kept subspace (best 0.160, the ankles), so the per-body
+        // targets (mass ≤ 25 %, CoM ≤ 10 mm) have no body to apply to.
+        assert!(by_score[0].1 < 0.2 && ident.is_empty(), "{top:?}");
         println!(
             "identify talos_reduced ({duration} s trials at 500 Hz, {:.1} s to generate, {:.1} s in all): total mass {m:.3} kg vs true {mt:.3} (CAD {:.3}), error {:.3} %; \
              {moved} offsets, worst error {worst_off:.4}°; held-out force RMS {held:.3?} vs injected wrench noise RMS {:.3?}; \
@@ -831,7 +871,9 @@ mod tests {
         for (h, n) in held.iter().zip(&noise_rms[1..]) {
             assert!(*h <= 1.5 * n, "held-out RMS {h} within 1.5× the noise {n}");
         }
-        std::fs::remove_dir_all(&dir).ok();
+        if keep.is_none() {
+            std::fs::remove_dir_all(&dir).ok();
+        }
     }
 
     /// A missing IMU frame is an error naming it (it used to skip the

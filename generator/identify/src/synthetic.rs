@@ -1392,6 +1392,65 @@ mod tests {
         }
     }
 
+    /// Issue 17's second item on humanoid38: logs at 500 Hz with 1e-4 rad
+    /// encoder noise and a motion-capture base pose (1e-4 m, 1e-4 rad). The old default half window of 3 samples passes the
+    /// differentiated noise into θ̈ (cut-off ~100 Hz) and biases the total
+    /// mass; the window from the default 4 Hz cut-off does not.
+    #[test]
+    fn synthetic_differentiation_window_follows_the_sampling_rate() {
+        use crate::log::{half_window_for_cutoff, second_derivative_cutoff, DEFAULT_CUTOFF_HZ};
+        let cad = humanoid();
+        let mut truth = true_robot(&cad, 1, 0.02);
+        truth.joint_offsets.iter_mut().for_each(|x| *x = 0.0);
+        let exc = Excitation {
+            duration: 6.0,
+            dt: 0.002,
+            substeps: 2,
+            ..Excitation::trial(11)
+        };
+        let noise = Noise {
+            encoder: 1e-4,
+            base: 1e-4,
+            seed: 9,
+            ..NOISE
+        };
+        let trial = log_trial(&truth.model, &exc, &noise).unwrap();
+        let log = to_log(&truth, &trial, exc.dt, &noise, None).unwrap();
+        let t: Vec<f64> = log.samples.iter().map(|s| s.t).collect();
+        let auto = half_window_for_cutoff(&t, DEFAULT_CUTOFF_HZ, "synthetic").unwrap();
+        let at50 = half_window_for_cutoff(
+            &[0.0, 0.02, 0.04, 0.06, 0.08, 0.1, 0.12, 0.14, 0.16, 0.18, 0.2],
+            DEFAULT_CUTOFF_HZ,
+            "x",
+        )
+        .unwrap();
+        let layout = ParamLayout::new(&cad, false);
+        let prior = parameters(&cad, &layout);
+        let split = legs(&cad);
+        let bounds = Bounds::from_prior(&cad, &layout, 0.05, 3.0, 0.3);
+        let total_mass_error = |k: usize| {
+            let (samples, _) = to_samples(&cad, &log, k, "synthetic").unwrap();
+            let p = stack(&cad, &layout, &split, &samples).unwrap();
+            let f = Factored::new(&p.a, &p.b).unwrap();
+            let g = bounded(&f, &bounds, 1e3, &prior).unwrap();
+            let tm: f64 = (0..layout.nbodies).map(|b| g.phi[layout.mass(b)]).sum();
+            (tm - truth.model.total_mass()).abs() / truth.model.total_mass()
+        };
+        let (e3, ea) = (total_mass_error(3), total_mass_error(auto));
+        println!(
+            "synthetic differentiation at 500 Hz, encoders 1e-4 rad, base 1e-4 m / rad: half window 3 (cut-off {:.1} Hz) total mass error {:.2} %; \
+             half window {auto} from the {DEFAULT_CUTOFF_HZ} Hz cut-off ({:.2} Hz) {:.3} %; at 50 Hz the cut-off gives half window {at50}",
+            second_derivative_cutoff(3, exc.dt),
+            100.0 * e3,
+            second_derivative_cutoff(auto, exc.dt),
+            100.0 * ea
+        );
+        assert!(second_derivative_cutoff(auto, exc.dt) <= DEFAULT_CUTOFF_HZ);
+        assert!(second_derivative_cutoff(auto - 1, exc.dt) > DEFAULT_CUTOFF_HZ);
+        assert!(ea < 0.01, "total mass within 1 % with the chosen window: {ea}");
+        assert!(e3 > 0.01, "the old default is biased by the noise: {e3}");
+    }
+
     #[test]
     fn synthetic_identify_base_only() {
         let s = setup(|m| ForceSplit::base_only(m, soles(m).unwrap()), &trials());
