@@ -604,8 +604,13 @@ mod tests {
         let (worst, moved) = written_offset_error(&cad, &back, &truth);
         let report = std::fs::read_to_string(&rep).unwrap();
         let line = |key: &str| report.lines().find(|l| l.contains(key)).unwrap_or("").to_string();
+        let held: Vec<String> = report
+            .lines()
+            .filter(|l| l.trim_start().starts_with("cross-validation ") && l.contains("(CAD model"))
+            .map(|l| l.trim().to_string())
+            .collect();
         println!(
-            "identify CLI, placements: {moved} offsets, worst written-offset error {worst:.4}°; {}; {}; mass {:.3} kg vs true {:.3}",
+            "identify CLI, placements: {moved} offsets, worst written-offset error {worst:.4}°; {}; {}; mass {:.3} kg vs true {:.3}; {held:?}",
             line("known contact placements"),
             line("differentiation"),
             back.total_mass(),
@@ -613,6 +618,14 @@ mod tests {
         );
         assert_eq!(moved, 12);
         assert!(worst < 0.1, "offsets within 0.1°: {worst}");
+        // Injected sole-wrench noise RMS: 2 N on 3 rows, 0.2 N·m on 3.
+        let noise = ((3.0 * 2.0f64.powi(2) + 3.0 * 0.2f64.powi(2)) / 6.0).sqrt();
+        for h in &held {
+            let x: f64 = h.split_whitespace().nth(1).and_then(|x| x.parse().ok()).unwrap();
+            assert!(x <= 1.5 * noise, "held-out RMS {x} within 1.5× the noise {noise}");
+        }
+        let (m, mt) = (back.total_mass(), truth.model.total_mass());
+        assert!((m - mt).abs() < 0.01 * mt, "total mass within 1 %: {m} vs {mt}");
         assert_eq!(report.matches("- cross-validation: ").count(), 2, "{report}");
         assert!(report.contains(&format!("on {}", s(&logs[2]))), "{report}");
         assert!(report.contains("cross validation (2)"), "{report}");
