@@ -731,6 +731,7 @@ mod tests {
             .collect();
         let mut logs = Vec::new();
         let mut noise_rms = Vec::new();
+        let (mut cop, mut min_fz) = ([0.0f64; 2], f64::MAX);
         for k in 0..3u64 {
             let exc = RigExcitation {
                 duration,
@@ -758,12 +759,27 @@ mod tests {
                 }
             }
             noise_rms.push((ss / n as f64).sqrt());
+            // Centres of pressure of the true wrenches, sole frame.
+            for c in &trial.clean {
+                for w in c.wrenches.chunks(6) {
+                    let (p, fz) = tauforge_identify::synthetic::cop(w);
+                    cop = [cop[0].max(p[0].abs()), cop[1].max(p[1].abs())];
+                    min_fz = min_fz.min(fz);
+                }
+            }
             let log = rig_log(&truth, &rig, &trial, exc.dt, &noise, Some(legs.clone())).unwrap();
             let p = dir.join(format!("talos{k}.json"));
             std::fs::write(&p, serde_json::to_string(&log).unwrap()).unwrap();
             logs.push(p);
         }
         let generated = started.elapsed().as_secs_f64();
+        // Inside a sole rectangle of ±0.10 m fore-aft, ±0.069 m sideways of
+        // the sole frame (smaller than Talos' foot), with the feet loaded.
+        println!(
+            "identify talos_reduced: max |CoP| ({:.3}, {:.3}) m, min f_z {min_fz:.1} N",
+            cop[0], cop[1]
+        );
+        assert!(cop[0] < 0.10 && cop[1] < 0.069 && min_fz > 20.0, "{cop:?}, {min_fz}");
         let (out, rep) = (dir.join("identified.urdf"), dir.join("report.md"));
         let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
         crate::run([
