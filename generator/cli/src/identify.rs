@@ -644,10 +644,10 @@ mod tests {
         std::fs::remove_dir_all(&dir).ok();
     }
 
-    /// talos_reduced.urdf from example-robot-data (`$EXAMPLE_ROBOT_DATA`,
-    /// else the oracle venv); in CI (`CI` set) its absence fails the test,
-    /// elsewhere the test is skipped loudly.
-    fn talos_path() -> Option<String> {
+    /// A URDF of example-robot-data (`$EXAMPLE_ROBOT_DATA`, else the oracle
+    /// venv), by its path under `robots/`; in CI (`CI` set) its absence
+    /// fails the test, elsewhere the test is skipped loudly.
+    fn robot_path(rel: &str) -> Option<String> {
         let mut dirs: Vec<std::path::PathBuf> = std::env::var_os("EXAMPLE_ROBOT_DATA")
             .map(Into::into)
             .into_iter()
@@ -661,31 +661,218 @@ mod tests {
                 );
             }
         }
-        let found = dirs
-            .iter()
-            .map(|d| d.join("talos_data/robots/talos_reduced.urdf"))
-            .find(|p| p.is_file());
+        let found = dirs.iter().map(|d| d.join(rel)).find(|p| p.is_file());
         if found.is_none() {
             assert!(std::env::var_os("CI").is_none(), "example-robot-data not found in CI");
-            eprintln!("\n!!!!!!!! SKIPPED: example-robot-data not found (set EXAMPLE_ROBOT_DATA) — talos_reduced identification NOT RUN !!!!!!!!\n");
+            eprintln!("\n!!!!!!!! SKIPPED: example-robot-data not found (set EXAMPLE_ROBOT_DATA) — {rel} identification NOT RUN !!!!!!!!\n");
         }
         found.map(|p| p.to_str().expect("utf-8 path").to_string())
     }
 
+    /// One robot's synthetic identification through `tauforge identify`.
+    struct RigCase {
+        name: &'static str,
+        urdf: String,
+        rig: tauforge_identify::rig::Rig,
+        noise: Noise,
+        /// Joints whose torque is logged: names starting with this.
+        measured_prefix: Vec<&'static str>,
+        duration: f64,
+        dt: f64,
+        /// Seed of the true robot.
+        truth_seed: u64,
+        /// Trial `k`'s motion seed is `10·seed + k`, its noise seed
+        /// `10·seed + 10 + k`.
+        seed: u64,
+    }
+
+    /// What [`rig_case`] measured.
+    struct RigOutcome {
+        cad: tauforge::model::Model,
+        truth: tauforge_identify::synthetic::TrueRobot,
+        back: tauforge::model::Model,
+        report: String,
+        mass_error: f64,
+        worst_offset: f64,
+        moved: usize,
+        held: Vec<f64>,
+        noise_rms: Vec<f64>,
+        /// (body, report score), best first.
+        scores: Vec<(usize, f64)>,
+        /// Largest |CoP| (x, y) of the true wrenches (flat feet) and the
+        /// smallest normal force.
+        cop: [f64; 2],
+        min_fz: f64,
+        /// Largest |c − c_CAD| of a written body.
+        worst_com_bound: f64,
+    }
+
+    /// A true robot (mass ×1.2–1.8, CoMs shifted ≤ 2 cm, offsets 1°–3° on
+    /// the contact chains), three held-contact trials (one identifies, two
+    /// `--validate`), `tauforge identify` with default flags, the written
+    /// URDF against the truth. `TRIAL_S` overrides the trial length and
+    /// `KEEP_DIR` keeps the files.
+    fn rig_case(case: &RigCase) -> RigOutcome {
+        use tauforge_identify::rig::{rig_log, rig_trial, rig_true_robot, RigExcitation};
+        let started = std::time::Instant::now();
+        let cad = load(&case.urdf, &LoadOptions::default()).unwrap();
+        let truth = rig_true_robot(&cad, &case.rig, case.truth_seed, 0.02, 3.0).unwrap();
+        let duration: f64 = std::env::var("TRIAL_S")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(case.duration);
+        let keep = std::env::var_os("KEEP_DIR").map(std::path::PathBuf::from);
+        let dir = keep.clone().unwrap_or_else(|| {
+            std::env::temp_dir().join(format!("tauforge-identify-{}-{}", case.name, std::process::id()))
+        });
+        std::fs::create_dir_all(&dir).unwrap();
+        let measured: Vec<String> = cad
+            .joint_names()
+            .iter()
+            .filter(|n| case.measured_prefix.iter().any(|p| n.starts_with(p)))
+            .map(|s| s.to_string())
+            .collect();
+        let (mut logs, mut noise_rms) = (Vec::new(), Vec::new());
+        let (mut cop, mut min_fz) = ([0.0f64; 2], f64::MAX);
+        let per = if case.rig.point_feet { 3 } else { 6 };
+        for k in 0..3u64 {
+            let exc = RigExcitation {
+                duration,
+                dt: case.dt,
+                substeps: 2,
+                seed: case.seed * 10 + k,
+            };
+            let noise = Noise {
+                seed: case.seed * 10 + 10 + k,
+                ..case.noise
+            };
+            let trial = rig_trial(&truth.model, &case.rig, &exc, &noise).unwrap();
+            // The injected wrench noise RMS, over the logged wrench rows.
+            let (mut ss, mut n) = (0.0, 0usize);
+            for (a, b) in trial.samples.iter().zip(&trial.clean) {
+                for (x, y) in a.wrenches.iter().zip(&b.wrenches) {
+                    ss += (x - y).powi(2);
+                    n += 1;
+                }
+                for w in b.wrenches.chunks(per) {
+                    min_fz = min_fz.min(w[2]);
+                    if per == 6 {
+                        let (p, _) = tauforge_identify::synthetic::cop(w);
+                        cop = [cop[0].max(p[0].abs()), cop[1].max(p[1].abs())];
+                    }
+                }
+            }
+            noise_rms.push((ss / n as f64).sqrt());
+            let log = rig_log(&truth, &case.rig, &trial, exc.dt, &noise, Some(measured.clone())).unwrap();
+            let p = dir.join(format!("{}{k}.json", case.name));
+            std::fs::write(&p, serde_json::to_string(&log).unwrap()).unwrap();
+            logs.push(p);
+        }
+        let generated = started.elapsed().as_secs_f64();
+        let (out, rep) = (dir.join("identified.urdf"), dir.join("report.md"));
+        let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
+        crate::run([
+            "tauforge".to_string(),
+            "identify".into(),
+            case.urdf.clone(),
+            "--log".into(),
+            s(&logs[0]),
+            "--validate".into(),
+            s(&logs[1]),
+            s(&logs[2]),
+            "--out".into(),
+            s(&out),
+            "--report".into(),
+            s(&rep),
+        ])
+        .unwrap();
+        let report = std::fs::read_to_string(&rep).unwrap();
+        let back = load(&out, &LoadOptions::default()).unwrap();
+        let (m, mt) = (back.total_mass(), truth.model.total_mass());
+        let (worst_offset, moved) = written_offset_error(&cad, &back, &truth);
+        let held: Vec<f64> = report
+            .lines()
+            .filter(|l| l.trim_start().starts_with("cross-validation ") && l.contains("(CAD model"))
+            .filter_map(|l| l.split_whitespace().nth(1).and_then(|x| x.parse().ok()))
+            .collect();
+        let mut scores = Vec::new();
+        for line in report
+            .lines()
+            .filter(|l| l.starts_with("| ") && l.matches('|').count() == 7)
+        {
+            let cells: Vec<&str> = line.split('|').map(|c| c.trim()).collect();
+            if let (Some(b), Ok(score)) = (
+                cad.bodies.iter().position(|b| b.link_name == cells[1]),
+                cells[6].parse::<f64>(),
+            ) {
+                scores.push((b, score));
+            }
+        }
+        scores.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let worst_com_bound = (0..cad.nbodies())
+            .filter_map(|b| Some((back.bodies[b].inertia.com()?, cad.bodies[b].inertia.com()?)))
+            .map(|(c, c0)| (0..3).map(|k| (c[k] - c0[k]).abs()).fold(0.0, f64::max))
+            .fold(0.0, f64::max);
+        let top: Vec<String> = scores
+            .iter()
+            .take(8)
+            .map(|&(b, sc)| {
+                let (i, t) = (&back.bodies[b].inertia, &truth.model.bodies[b].inertia);
+                format!(
+                    "{} {sc:.3} {:+.1}%",
+                    cad.bodies[b].link_name,
+                    100.0 * (i.mass - t.mass) / t.mass
+                )
+            })
+            .collect();
+        let line = |key: &str| report.lines().find(|l| l.contains(key)).unwrap_or("").to_string();
+        println!(
+            "identify {} ({duration} s trials at {} Hz, {generated:.1} s to generate, {:.1} s in all): total mass {m:.4} kg vs true {mt:.4} (CAD {:.4}), \
+             error {:.3} %; {moved} offsets, worst error {:.4}°; held-out force RMS {held:.4?} vs injected wrench noise RMS {:.4?}; \
+             max |CoP| ({:.3}, {:.3}) m, min f_z {min_fz:.2} N; largest |c − c_CAD| {worst_com_bound:.4} m; best mass scores (score, mass error) {top:?}; {}; {}",
+            case.name,
+            1.0 / case.dt,
+            started.elapsed().as_secs_f64(),
+            cad.total_mass(),
+            100.0 * (m - mt).abs() / mt,
+            worst_offset,
+            &noise_rms[1..],
+            cop[0],
+            cop[1],
+            line("differentiation"),
+            line("symmetry")
+        );
+        if keep.is_none() {
+            std::fs::remove_dir_all(&dir).ok();
+        }
+        RigOutcome {
+            mass_error: (m - mt).abs() / mt,
+            cad,
+            truth,
+            back,
+            report,
+            worst_offset,
+            moved,
+            held,
+            noise_rms,
+            scores,
+            cop,
+            min_fz,
+            worst_com_bound,
+        }
+    }
+
     /// Issue 17's data set, on a robot the pipeline was not tuned on:
-    /// talos_reduced as CAD; a true robot ≈1.5× heavier with CoMs shifted up
-    /// to 2 cm and leg offsets of 1°–3°; feet flat and held at known
-    /// placements; logs at 500 Hz with motion-capture base pose (1e-4 m,
-    /// 1e-4 rad), IMU, joint angles (1e-4 rad), leg torques (0.5 N·m), sole
-    /// wrenches (2 N, 0.2 N·m); one trial identifies, two are held out
-    /// (`--validate`), default flags. `TALOS_TRIAL_S` sets the trial length
-    /// (default 6 s; the issue's is 20 s).
+    /// talos_reduced as CAD; a true robot ≈1.5× heavier; feet flat and held
+    /// at known placements; 500 Hz logs with motion-capture base pose (1e-4
+    /// m, 1e-4 rad), IMU, joint angles (1e-4 rad), leg torques (0.5 N·m),
+    /// sole wrenches (2 N, 0.2 N·m); default flags. `TRIAL_S=20` runs the
+    /// issue's 20 s trials (default 6 s).
     #[test]
     fn identify_cli_talos_reduced_targets() {
-        use tauforge_identify::rig::{rig_log, rig_trial, rig_true_robot, Rig, RigExcitation};
-        let Some(urdf) = talos_path() else { return };
-        let started = std::time::Instant::now();
-        let cad = load(&urdf, &LoadOptions::default()).unwrap();
+        let Some(urdf) = robot_path("talos_data/robots/talos_reduced.urdf") else {
+            return;
+        };
         let half_sitting = [
             ("arm_left_1_joint", 0.25847),
             ("arm_left_2_joint", 0.173046),
@@ -702,206 +889,123 @@ mod tests {
             ("leg_right_4_joint", 0.859395),
             ("leg_right_5_joint", -0.448041),
         ];
-        let rig = Rig {
-            contacts: vec!["left_sole_link".into(), "right_sole_link".into()],
-            point_feet: false,
-            imu: Some("imu_link".into()),
-            initial: half_sitting.iter().map(|(n, x)| (n.to_string(), *x)).collect(),
-            base_amp: [0.02, 0.03, 0.04, 0.03, 0.05, 0.05],
-            joint_amp: 0.4,
-            limit_margin: 0.05,
-            freq: [0.1, 0.6],
-        };
-        let truth = rig_true_robot(&cad, &rig, 1, 0.02, 3.0).unwrap();
-        let duration: f64 = std::env::var("TALOS_TRIAL_S")
-            .ok()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(6.0);
-        // TALOS_KEEP=DIR keeps the logs, URDF and report there.
-        let keep = std::env::var_os("TALOS_KEEP").map(std::path::PathBuf::from);
-        let dir = keep
-            .clone()
-            .unwrap_or_else(|| std::env::temp_dir().join(format!("tauforge-identify-talos-{}", std::process::id())));
-        std::fs::create_dir_all(&dir).unwrap();
-        let legs: Vec<String> = cad
-            .joint_names()
-            .iter()
-            .filter(|n| n.starts_with("leg_"))
-            .map(|s| s.to_string())
-            .collect();
-        let mut logs = Vec::new();
-        let mut noise_rms = Vec::new();
-        let (mut cop, mut min_fz) = ([0.0f64; 2], f64::MAX);
-        for k in 0..3u64 {
-            let exc = RigExcitation {
-                duration,
-                dt: 0.002,
-                substeps: 2,
-                seed: 70 + k,
-            };
-            let noise = Noise {
+        let o = rig_case(&RigCase {
+            name: "talos",
+            urdf,
+            rig: tauforge_identify::rig::Rig {
+                contacts: vec!["left_sole_link".into(), "right_sole_link".into()],
+                point_feet: false,
+                imu: Some("imu_link".into()),
+                initial: half_sitting.iter().map(|(n, x)| (n.to_string(), *x)).collect(),
+                base_amp: [0.02, 0.03, 0.04, 0.03, 0.05, 0.05],
+                joint_amp: 0.4,
+                limit_margin: 0.05,
+                freq: [0.1, 0.6],
+            },
+            noise: Noise {
                 force: 2.0,
                 moment: 0.2,
                 torque: 0.5,
                 encoder: 1e-4,
                 imu: 1.7e-4,
                 base: 1e-4,
-                seed: 80 + k,
-            };
-            let trial = rig_trial(&truth.model, &rig, &exc, &noise).unwrap();
-            // The injected noise, as the identification sees it: RMS over
-            // the measured force rows (sole wrenches and leg torques).
-            let (mut ss, mut n) = (0.0, 0usize);
-            for (a, b) in trial.samples.iter().zip(&trial.clean) {
-                for (x, y) in a.wrenches.iter().zip(&b.wrenches) {
-                    ss += (x - y).powi(2);
-                    n += 1;
-                }
-            }
-            noise_rms.push((ss / n as f64).sqrt());
-            // Centres of pressure of the true wrenches, sole frame.
-            for c in &trial.clean {
-                for w in c.wrenches.chunks(6) {
-                    let (p, fz) = tauforge_identify::synthetic::cop(w);
-                    cop = [cop[0].max(p[0].abs()), cop[1].max(p[1].abs())];
-                    min_fz = min_fz.min(fz);
-                }
-            }
-            let log = rig_log(&truth, &rig, &trial, exc.dt, &noise, Some(legs.clone())).unwrap();
-            let p = dir.join(format!("talos{k}.json"));
-            std::fs::write(&p, serde_json::to_string(&log).unwrap()).unwrap();
-            logs.push(p);
-        }
-        let generated = started.elapsed().as_secs_f64();
-        // Inside a sole rectangle of ±0.10 m fore-aft, ±0.069 m sideways of
-        // the sole frame (smaller than Talos' foot), with the feet loaded.
-        println!(
-            "identify talos_reduced: max |CoP| ({:.3}, {:.3}) m, min f_z {min_fz:.1} N",
-            cop[0], cop[1]
-        );
-        assert!(cop[0] < 0.10 && cop[1] < 0.069 && min_fz > 20.0, "{cop:?}, {min_fz}");
-        let (out, rep) = (dir.join("identified.urdf"), dir.join("report.md"));
-        let s = |p: &std::path::Path| p.to_str().unwrap().to_string();
-        crate::run([
-            "tauforge".to_string(),
-            "identify".into(),
-            urdf.clone(),
-            "--log".into(),
-            s(&logs[0]),
-            "--validate".into(),
-            s(&logs[1]),
-            s(&logs[2]),
-            "--out".into(),
-            s(&out),
-            "--report".into(),
-            s(&rep),
-        ])
-        .unwrap();
-        let report = std::fs::read_to_string(&rep).unwrap();
-        let back = load(&out, &LoadOptions::default()).unwrap();
-        let (m, mt) = (back.total_mass(), truth.model.total_mass());
-        let (worst_off, moved) = written_offset_error(&cad, &back, &truth);
-        // Held-out force RMS from the report.
-        let held: Vec<f64> = report
-            .lines()
-            .filter(|l| l.trim_start().starts_with("cross-validation ") && l.contains("(CAD model"))
-            .filter_map(|l| l.split_whitespace().nth(1).and_then(|x| x.parse().ok()))
-            .collect();
-        // Per body: the report's score; the written URDF's body masses and
-        // CoMs against the truth.
-        let mut scored = Vec::new();
-        for line in report
-            .lines()
-            .filter(|l| l.starts_with("| ") && l.matches('|').count() == 7)
-        {
-            let cells: Vec<&str> = line.split('|').map(|c| c.trim()).collect();
-            if let (Some(b), Ok(score)) = (
-                cad.bodies.iter().position(|b| b.link_name == cells[1]),
-                cells[6].parse::<f64>(),
-            ) {
-                scored.push((b, score));
-            }
-        }
-        let mut ident = Vec::new();
-        let (mut worst_m, mut worst_c) = (0.0f64, 0.0f64);
-        for &(b, score) in &scored {
-            if score >= 0.999 {
-                let (i, t) = (&back.bodies[b].inertia, &truth.model.bodies[b].inertia);
-                let em = (i.mass - t.mass).abs() / t.mass;
-                let (ci, ct) = (i.com().unwrap(), t.com().unwrap());
-                let ec = (0..3).map(|k| (ci[k] - ct[k]).abs()).fold(0.0, f64::max);
-                worst_m = worst_m.max(em);
-                worst_c = worst_c.max(ec);
-                ident.push(format!(
-                    "{} {:.1}% {:.1}mm",
-                    cad.bodies[b].link_name,
-                    100.0 * em,
-                    1e3 * ec
-                ));
-            }
-        }
-        let line = |key: &str| report.lines().find(|l| l.contains(key)).unwrap_or("").to_string();
-        let mut by_score = scored.clone();
-        by_score.sort_by(|a, b| b.1.total_cmp(&a.1));
-        let top: Vec<String> = by_score
-            .iter()
-            .take(12)
-            .map(|&(b, sc)| {
-                let (i, t) = (&back.bodies[b].inertia, &truth.model.bodies[b].inertia);
-                format!(
-                    "{} {sc:.3} {:.1}%",
-                    cad.bodies[b].link_name,
-                    100.0 * (i.mass - t.mass) / t.mass
-                )
-            })
-            .collect();
-        println!("identify talos_reduced: best mass scores (score, mass error) {top:?}");
-        let torso = cad.bodies.iter().position(|b| b.link_name == "torso_2_link").unwrap();
-        let (ti, tt) = (&back.bodies[torso].inertia, &truth.model.bodies[torso].inertia);
+                seed: 0,
+            },
+            measured_prefix: vec!["leg_"],
+            duration: 6.0,
+            dt: 0.002,
+            truth_seed: 1,
+            seed: 7,
+        });
+        let torso = o.cad.bodies.iter().position(|b| b.link_name == "torso_2_link").unwrap();
+        let (ti, tt) = (&o.back.bodies[torso].inertia, &o.truth.model.bodies[torso].inertia);
         let (ci, ct) = (ti.com().unwrap(), tt.com().unwrap());
-        // The CoM bound (--com-bound 0.1 m about the CAD CoMs) holds on
-        // every written body.
-        let worst_bound = (0..cad.nbodies())
-            .filter_map(|b| Some((back.bodies[b].inertia.com()?, cad.bodies[b].inertia.com()?)))
-            .map(|(c, c0)| (0..3).map(|k| (c[k] - c0[k]).abs()).fold(0.0, f64::max))
-            .fold(0.0, f64::max);
         println!(
-            "identify talos_reduced: torso_2_link mass {:.2} kg vs true {:.2}, CoM error {:.1} mm; largest |c − c_CAD| of a body {:.4} m",
+            "identify talos: torso_2_link mass {:.2} kg vs true {:.2}, CoM error {:.1} mm",
             ti.mass,
             tt.mass,
-            1e3 * (0..3).map(|k| (ci[k] - ct[k]).abs()).fold(0.0, f64::max),
-            worst_bound
+            1e3 * (0..3).map(|k| (ci[k] - ct[k]).abs()).fold(0.0, f64::max)
         );
-        assert!(worst_bound <= 0.1 + 1e-9, "CoM bound: {worst_bound}");
+        assert_eq!(o.scores.len(), o.cad.nbodies(), "every body has a score in the report");
+        assert!(o.mass_error < 0.01, "total mass within 1 %: {}", o.mass_error);
+        assert_eq!(o.moved, 12);
+        assert!(o.worst_offset < 0.1, "offsets within 0.1°: {}", o.worst_offset);
+        assert_eq!(o.held.len(), 2, "{}", o.report);
+        for (h, n) in o.held.iter().zip(&o.noise_rms[1..]) {
+            assert!(*h <= 1.5 * n, "held-out RMS {h} within 1.5× the noise {n}");
+        }
+        // Inside a sole rectangle of ±0.10 m fore-aft, ±0.069 m sideways of
+        // the sole frame (smaller than Talos' foot), with the feet loaded.
+        assert!(
+            o.cop[0] < 0.10 && o.cop[1] < 0.069 && o.min_fz > 20.0,
+            "{:?}, {}",
+            o.cop,
+            o.min_fz
+        );
+        // The CoM bound (--com-bound 0.1 m about the CAD CoMs) holds.
+        assert!(o.worst_com_bound <= 0.1 + 1e-9, "{}", o.worst_com_bound);
         // What this data cannot recover: no body's mass direction is near
         // the kept subspace (best 0.160, the ankles), so the per-body
         // targets (mass ≤ 25 %, CoM ≤ 10 mm) have no body to apply to.
-        assert!(by_score[0].1 < 0.2 && ident.is_empty(), "{top:?}");
-        println!(
-            "identify talos_reduced ({duration} s trials at 500 Hz, {:.1} s to generate, {:.1} s in all): total mass {m:.3} kg vs true {mt:.3} (CAD {:.3}), error {:.3} %; \
-             {moved} offsets, worst error {worst_off:.4}°; held-out force RMS {held:.3?} vs injected wrench noise RMS {:.3?}; \
-             {} bodies with score ≥ 0.999: {ident:?} (worst mass {:.1} %, CoM {:.1} mm); {}; {}",
-            generated,
-            started.elapsed().as_secs_f64(),
-            cad.total_mass(),
-            100.0 * (m - mt).abs() / mt,
-            &noise_rms[1..],
-            ident.len(),
-            100.0 * worst_m,
-            1e3 * worst_c,
-            line("differentiation"),
-            line("symmetry")
-        );
-        assert_eq!(scored.len(), cad.nbodies(), "every body has a score in the report");
-        assert!((m - mt).abs() < 0.01 * mt, "total mass within 1 %: {m} vs {mt}");
-        assert_eq!(moved, 12);
-        assert!(worst_off < 0.1, "offsets within 0.1°: {worst_off}");
-        assert_eq!(held.len(), 2, "{report}");
-        for (h, n) in held.iter().zip(&noise_rms[1..]) {
-            assert!(*h <= 1.5 * n, "held-out RMS {h} within 1.5× the noise {n}");
+        assert!(o.scores[0].1 < 0.2, "{:?}", &o.scores[..3]);
+    }
+
+    /// The quadruped: solo12 (example-robot-data), four point feet held,
+    /// 500 Hz, all 12 joint torques logged; noise scaled to its 2.5 kg:
+    /// forces 0.2 N, torques 0.02 N·m, encoders and motion capture 1e-4.
+    #[test]
+    fn identify_cli_solo12_point_feet_targets() {
+        let Some(urdf) = robot_path("solo_description/robots/solo12.urdf") else {
+            return;
+        };
+        let mut initial = Vec::new();
+        // Knees bent, shanks vertical: HFE + KFE = 0 keeps the foot frames
+        // level (the initial pose levels the anchor foot's frame).
+        for (leg, s) in [("FL", 1.0), ("FR", 1.0), ("HL", -1.0), ("HR", -1.0)] {
+            initial.push((format!("{leg}_HFE"), 0.8 * s));
+            initial.push((format!("{leg}_KFE"), -0.8 * s));
         }
-        if keep.is_none() {
-            std::fs::remove_dir_all(&dir).ok();
+        let o = rig_case(&RigCase {
+            name: "solo12",
+            urdf,
+            rig: tauforge_identify::rig::Rig {
+                contacts: ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]
+                    .iter()
+                    .map(|s| s.to_string())
+                    .collect(),
+                point_feet: true,
+                imu: None,
+                initial,
+                base_amp: [0.02, 0.02, 0.03, 0.05, 0.05, 0.05],
+                joint_amp: 0.0,
+                limit_margin: 0.05,
+                freq: [0.2, 1.0],
+            },
+            noise: Noise {
+                force: 0.2,
+                moment: 0.0,
+                torque: 0.02,
+                encoder: 1e-4,
+                imu: 0.0,
+                base: 1e-4,
+                seed: 0,
+            },
+            measured_prefix: vec!["FL_", "FR_", "HL_", "HR_"],
+            duration: 6.0,
+            dt: 0.002,
+            truth_seed: 1,
+            seed: 3,
+        });
+        assert!(o.mass_error < 0.01, "total mass within 1 %: {}", o.mass_error);
+        assert_eq!(o.moved, 12);
+        assert!(o.worst_offset < 0.1, "offsets within 0.1°: {}", o.worst_offset);
+        assert!(o.min_fz > 0.5, "feet loaded: {}", o.min_fz);
+        // No body mass is identifiable here either (best 0.221, the lower
+        // legs).
+        assert!(o.scores[0].1 < 0.3, "{:?}", &o.scores[..3]);
+        assert!(o.worst_com_bound <= 0.1 + 1e-9, "{}", o.worst_com_bound);
+        for (h, n) in o.held.iter().zip(&o.noise_rms[1..]) {
+            assert!(*h <= 1.5 * n, "held-out RMS {h} within 1.5× the noise {n}");
         }
     }
 

@@ -473,6 +473,7 @@ mod tests {
         assert!(e.contains("pose 3") && e.contains("unit quaternion"), "{e}");
         let log = crate::log::Log {
             placements: None,
+            point_contacts: false,
             contacts: vec![],
             measured_joints: None,
             samples: vec![],
@@ -496,6 +497,7 @@ mod tests {
         };
         let log = crate::log::Log {
             placements: None,
+            point_contacts: false,
             calibration: vec![],
             samples: vec![sample(Some([0.0, 0.0, 0.0, 1.0])), sample(None)],
             ..log

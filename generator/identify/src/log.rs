@@ -39,6 +39,8 @@
 //!   the calibration uses the `samples` that have an `imu` (held feet:
 //!   flat and parallel too, but one placement only, which leaves most
 //!   offsets unidentifiable, see [`super::calibration`]);
+//! - `point_contacts` (optional, default false): the contacts are points;
+//!   only the force part of each wrench is used;
 //! - `placements` (optional): the known world placement of each
 //!   `contacts` frame, held throughout the log (feet at marked spots);
 //!   with the base pose in `q` from motion capture the offsets follow
@@ -109,6 +111,11 @@ pub struct Log {
     /// kinematics alone, see [`crate::placement_calibration`]).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub placements: Option<Vec<[f64; 7]>>,
+    /// The contacts are points (feet of a quadruped): each wrench's force
+    /// (first 3 entries, in the contact frame) is used, its moment entries
+    /// are ignored; the placements' orientations too.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub point_contacts: bool,
 }
 
 fn log_err(source: &str, reason: impl Into<String>) -> IdentifyError {
@@ -258,10 +265,17 @@ pub fn to_samples(
         .map(|n| {
             model
                 .frame_id(n)
-                .map(|frame| Contact::Flat6D { frame })
+                .map(|frame| {
+                    if log.point_contacts {
+                        Contact::Point3D { frame }
+                    } else {
+                        Contact::Flat6D { frame }
+                    }
+                })
                 .ok_or_else(|| log_err(source, format!("unknown contact frame {n}")))
         })
         .collect::<Result<_, _>>()?;
+    let per_contact = if log.point_contacts { 3 } else { 6 };
     let mut prev = f64::NEG_INFINITY;
     for (k, s) in log.samples.iter().enumerate() {
         let bad = |what: &str, exp: usize, got: usize| {
@@ -335,8 +349,8 @@ pub fn to_samples(
                 wrenches: s
                     .wrenches
                     .as_ref()
-                    .map(|w| w.iter().flatten().copied().collect())
-                    .unwrap_or_else(|| vec![0.0; 6 * split.contacts.len()]),
+                    .map(|w| w.iter().flat_map(|x| x[..per_contact].to_vec()).collect())
+                    .unwrap_or_else(|| vec![0.0; per_contact * split.contacts.len()]),
             }
         })
         .collect();
@@ -450,6 +464,7 @@ mod tests {
         let traj = held_feet_trajectory(&model, &exc).unwrap();
         let log = Log {
             placements: None,
+            point_contacts: false,
             contacts: vec!["l_sole".into(), "r_sole".into()],
             measured_joints: Some(vec!["l_knee_pitch".into()]),
             calibration: vec![CalibrationPose {
@@ -489,6 +504,7 @@ mod tests {
         let traj = held_feet_trajectory(&model, &exc).unwrap();
         let mut log = Log {
             placements: None,
+            point_contacts: false,
             contacts: vec![],
             measured_joints: None,
             calibration: vec![],
@@ -540,6 +556,7 @@ mod tests {
         let mut q = model.neutral();
         let log = Log {
             placements: None,
+            point_contacts: false,
             contacts: vec![],
             measured_joints: None,
             calibration: vec![],
@@ -567,6 +584,7 @@ mod tests {
         q.pop();
         let log = Log {
             placements: None,
+            point_contacts: false,
             samples: vec![LogSample {
                 t: 0.0,
                 q,

@@ -10,7 +10,8 @@
 //! kinematics predict, `T_c(δ) = T_base · base_T_c(θ_measured + δ)`, to be
 //! compared with the known `T*_c`: the residual is
 //! `log_SE3(T_c(δ)⁻¹ T*_c)`, 6 rows per contact (translation, m; rotation,
-//! rad). With 6 joints per leg and a 6-D pose per foot every offset on the
+//! rad); for point contacts (`point_contacts`) the position difference
+//! only, 3 rows (a 3-joint leg to a 3-D point: observable too). With 6 joints per leg and a 6-D pose per foot every offset on the
 //! paths from the base to the contacts is observable from one sample; the
 //! many samples of a log average the encoder and motion-capture noise.
 //! This is what the IMU-based calibration ([`super::calibration`]) cannot
@@ -74,6 +75,7 @@ fn residuals(
     qs: &[&Vec<f64>],
     unknowns: &[usize],
     delta: &[f64],
+    point: bool,
 ) -> Vec<f64> {
     let mut data = Data::<f64>::new(model);
     let mut out = Vec::with_capacity(6 * frames.len() * qs.len());
@@ -87,9 +89,14 @@ fn residuals(
             let cur = frame_placement(model, &data, *f);
             let dr = mul_mtm(&cur.rot, &t.rot);
             let dp = mul_mtv(&cur.rot, &sub3(&t.trans, &cur.trans));
-            let (ev, ew) = log_se3(&dr, &dp);
-            out.extend_from_slice(&ev);
-            out.extend_from_slice(&ew);
+            if point {
+                // A point foot: its position only (m, world axes).
+                out.extend_from_slice(&sub3(&cur.trans, &t.trans));
+            } else {
+                let (ev, ew) = log_se3(&dr, &dp);
+                out.extend_from_slice(&ev);
+                out.extend_from_slice(&ew);
+            }
         }
     }
     out
@@ -162,7 +169,7 @@ pub fn calibrate_from_placements(
         qs.push(&s.q);
     }
     let nu = unknowns.len();
-    let res = |d: &[f64]| residuals(model, &frames, &targets, &qs, &unknowns, d);
+    let res = |d: &[f64]| residuals(model, &frames, &targets, &qs, &unknowns, d, log.point_contacts);
     let cost = |r: &[f64]| r.iter().map(|x| x * x).sum::<f64>();
     let mut delta = vec![0.0; nu];
     let mut r = res(&delta);

@@ -370,7 +370,7 @@ pub fn rig_trial(truth: &Model, rig: &Rig, exc: &RigExcitation, noise: &Noise) -
 /// The log the robot writes of `trial` (period `dt`): the base pose from
 /// motion capture (true plus `noise.base` per axis), the joint angles as
 /// measured (`θ_true − δ` plus `noise.encoder`), the noisy torques and
-/// wrenches (flat contacts only: the log format's wrenches are 6-D), the
+/// wrenches (point feet: the force and zero moments, `point_contacts`), the
 /// IMU's orientation (`noise.imu`) when the rig has one, and the contacts'
 /// known placements. `measured_joints` names the joints whose torque is
 /// measured (`None`: all).
@@ -382,11 +382,6 @@ pub fn rig_log(
     noise: &Noise,
     measured_joints: Option<Vec<String>>,
 ) -> Result<Log, IdentifyError> {
-    if rig.point_feet {
-        return Err(IdentifyError::Synthetic(
-            "the log format's wrenches are 6-D sole wrenches: point feet cannot be logged".into(),
-        ));
-    }
     let model = &truth.model;
     let contacts = rig.contact_list(model)?;
     let imu = match &rig.imu {
@@ -439,12 +434,17 @@ pub fn rig_log(
             q,
             v: None,
             tau: Some(s.tau.clone()),
-            wrenches: Some(
+            wrenches: Some(if rig.point_feet {
+                s.wrenches
+                    .chunks(3)
+                    .map(|c| [c[0], c[1], c[2], 0.0, 0.0, 0.0])
+                    .collect()
+            } else {
                 s.wrenches
                     .chunks(6)
                     .map(|c| [c[0], c[1], c[2], c[3], c[4], c[5]])
-                    .collect(),
-            ),
+                    .collect()
+            }),
             imu: reading,
         });
     }
@@ -454,5 +454,6 @@ pub fn rig_log(
         calibration: Vec::new(),
         samples,
         placements,
+        point_contacts: rig.point_feet,
     })
 }

@@ -734,6 +734,7 @@ pub fn to_log(
         calibration: Vec::new(),
         samples,
         placements,
+        point_contacts: false,
     })
 }
 
