@@ -10,8 +10,9 @@
 //!   exp(ω(t)))`, `p`, `ω` sums of two sinusoids per axis with the
 //!   [`Rig::base_amp`] amplitudes; every free joint (movable, not on a
 //!   contact chain) a sum of two sinusoids of amplitude [`Rig::joint_amp`]
-//!   about its initial angle, shrunk to stay [`Rig::limit_margin`] inside
-//!   its limits; each contact chain by Newton inverse kinematics to its
+//!   (at most half its range less [`Rig::limit_margin`]) about its initial
+//!   angle, or, when that would cross a limit, about a centre inside the
+//!   range reached by a smootherstep ramp over the first second; each contact chain by Newton inverse kinematics to its
 //!   contact's fixed placement (6-D for flat contacts, 3-D for points),
 //!   every sample. Every joint is checked against its URDF limits; a
 //!   failure names the joint and the time. `(q, v, θ̈)` come from central
@@ -181,6 +182,10 @@ impl Wave {
     }
 }
 
+/// Time (s) over which a free joint starting near a limit moves to the
+/// centre of its motion.
+const RAMP_S: f64 = 1.0;
+
 /// The held-contact trajectory of `model` (module doc): `(q, v, θ̈)` every
 /// `exc.dt`.
 pub fn held_trajectory(
@@ -222,13 +227,20 @@ pub fn held_trajectory(
         if b.kind == JointKind::FreeFlyer || b.mimic.is_some() || on_chain.contains(&b.idx_q) {
             continue;
         }
-        let c = q0[b.idx_q];
+        let c0 = q0[b.idx_q];
         let (lo, hi) = (
             b.limits.lower.unwrap_or(f64::NEG_INFINITY) + rig.limit_margin,
             b.limits.upper.unwrap_or(f64::INFINITY) - rig.limit_margin,
         );
-        let room = (c - lo).min(hi - c).max(0.0);
-        joint_waves.push((b.idx_q, Wave::draw(&mut g, rig.joint_amp.min(room), rig.freq)));
+        // A joint starting at (or near) a limit moves about a centre moved
+        // inside its range (reached over RAMP_S), so it moves too.
+        let amp = rig.joint_amp.min((0.5 * (hi - lo)).max(0.0));
+        let center = if lo + amp <= hi - amp {
+            c0.clamp(lo + amp, hi - amp)
+        } else {
+            0.5 * (lo + hi)
+        };
+        joint_waves.push((b.idx_q, center - c0, Wave::draw(&mut g, amp, rig.freq)));
     }
     let base0 = Se3 {
         rot: quat_to_rot(q0[3], q0[4], q0[5], q0[6]),
@@ -247,8 +259,11 @@ pub fn held_trajectory(
         let rot = mul_mm(&base0.rot, &dr);
         q[0..3].copy_from_slice(&[base0.trans[0] + w[0], base0.trans[1] + w[1], base0.trans[2] + w[2]]);
         q[3..7].copy_from_slice(&rot_to_quat(&rot));
-        for (iq, wave) in &joint_waves {
-            q[*iq] = q0[*iq] + wave.at(t);
+        // Smootherstep ramp: position, velocity and acceleration continuous.
+        let tau = (t / RAMP_S).min(1.0);
+        let ramp = tau * tau * tau * (10.0 + tau * (6.0 * tau - 15.0));
+        for (iq, shift, wave) in &joint_waves {
+            q[*iq] = q0[*iq] + ramp * shift + wave.at(t);
         }
         for ((c, target), chain) in contacts.iter().zip(&targets).zip(&chains) {
             solve_chain(model, &mut data, c, target, chain, t, &mut jbuf, &mut q)?;
@@ -456,4 +471,97 @@ pub fn rig_log(
         placements,
         point_contacts: rig.point_feet,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::regressor::tests::humanoid;
+    use tauforge::engine::contact::contact_jacobian;
+
+    /// humanoid38 as a generic rig: the soles stay at their placements to
+    /// the IK tolerance, the velocities are consistent with the contacts to
+    /// O(h²), every free joint moves, and a bad joint name or an amplitude
+    /// past the limits is named.
+    #[test]
+    fn rig_holds_the_contacts_of_any_robot() {
+        let model = humanoid();
+        let rig = Rig {
+            contacts: vec!["l_sole".into(), "r_sole".into()],
+            point_feet: false,
+            imu: Some("imu".into()),
+            initial: vec![
+                ("l_hip_pitch".into(), -0.12),
+                ("l_knee_pitch".into(), 0.24),
+                ("l_ankle_pitch".into(), -0.12),
+                ("r_hip_pitch".into(), -0.12),
+                ("r_knee_pitch".into(), 0.24),
+                ("r_ankle_pitch".into(), -0.12),
+            ],
+            base_amp: [0.01, 0.02, 0.02, 0.02, 0.03, 0.03],
+            joint_amp: 0.3,
+            limit_margin: 0.05,
+            freq: [0.1, 0.6],
+        };
+        let exc = RigExcitation {
+            duration: 2.0,
+            dt: 0.01,
+            substeps: 4,
+            seed: 3,
+        };
+        let traj = held_trajectory(&model, &rig, &exc).unwrap();
+        let contacts = rig.contact_list(&model).unwrap();
+        let mut data = Data::<f64>::new(&model);
+        forward_kinematics(&model, &mut data, &traj[0].0);
+        let p0: Vec<Se3<f64>> = contacts
+            .iter()
+            .map(|c| frame_placement(&model, &data, c.frame()))
+            .collect();
+        let (mut drift, mut jv, mut vmax) = (0.0f64, 0.0f64, 0.0f64);
+        let free: Vec<usize> = {
+            let chains: Vec<usize> = rig.chain_joints(&model).unwrap().into_iter().flatten().collect();
+            model
+                .bodies
+                .iter()
+                .filter(|b| b.kind != JointKind::FreeFlyer && b.mimic.is_none() && !chains.contains(&b.idx_q))
+                .map(|b| b.idx_q)
+                .collect()
+        };
+        let mut moved = vec![0.0f64; free.len()];
+        for (q, v, _) in &traj {
+            forward_kinematics(&model, &mut data, q);
+            for (c, p) in contacts.iter().zip(&p0) {
+                let m = frame_placement(&model, &data, c.frame());
+                for i in 0..3 {
+                    drift = drift.max((m.trans[i] - p.trans[i]).abs());
+                }
+            }
+            let (mut jc, mut dr) = (Vec::new(), Vec::new());
+            contact_jacobian(&model, &mut data, q, v, &contacts, &mut jc, &mut dr);
+            let jc = DMatrix::from_row_slice(12, model.nv, &jc);
+            jv = jv.max((&jc * DVector::from_column_slice(v)).amax());
+            vmax = vmax.max(v.iter().map(|x| x.abs()).fold(0.0, f64::max));
+            for (k, &iq) in free.iter().enumerate() {
+                moved[k] = moved[k].max((q[iq] - traj[0].0[iq]).abs());
+            }
+        }
+        println!(
+            "rig humanoid38: {} samples, sole drift {drift:.1e} m, max |J_c v| {jv:.1e} (max rate {vmax:.2}), {} free joints, least moved {:.3}",
+            traj.len(),
+            free.len(),
+            moved.iter().cloned().fold(f64::MAX, f64::min)
+        );
+        assert!(drift < 1e-9, "{drift}");
+        assert!(jv < 1e-2 * vmax, "{jv}");
+        assert!(moved.iter().all(|&m| m > 1e-3), "every free joint moves: {moved:?}");
+        let mut bad = rig.clone();
+        bad.initial.push(("nope".into(), 0.1));
+        let e = held_trajectory(&model, &bad, &exc).unwrap_err().to_string();
+        assert!(e.contains("nope"), "{e}");
+        let mut wide = rig.clone();
+        wide.limit_margin = -1.0;
+        wide.joint_amp = 3.0;
+        let e = held_trajectory(&model, &wide, &exc).unwrap_err().to_string();
+        assert!(e.contains("outside"), "{e}");
+    }
 }
