@@ -945,7 +945,7 @@ mod tests {
         // The CoM bound (--com-bound 0.1 m about the CAD CoMs) holds.
         assert!(o.worst_com_bound <= 0.1 + 1e-9, "{}", o.worst_com_bound);
         // What this data cannot recover: no body's mass direction is near
-        // the kept subspace (best 0.160, the ankles), so the per-body
+        // the kept subspace (best 0.16, the ankles), so the per-body
         // targets (mass ≤ 25 %, CoM ≤ 10 mm) have no body to apply to.
         assert!(o.scores[0].1 < 0.2, "{:?}", &o.scores[..3]);
     }

@@ -12,7 +12,7 @@
 //!   contact chain) a sum of two sinusoids of amplitude [`Rig::joint_amp`]
 //!   (at most half its range less [`Rig::limit_margin`]) about its initial
 //!   angle, or, when that would cross a limit, about a centre inside the
-//!   range reached by a smootherstep ramp over the first second; each contact chain by Newton inverse kinematics to its
+//!   range; both faded in by a smootherstep ramp over the first second; each contact chain by Newton inverse kinematics to its
 //!   contact's fixed placement (6-D for flat contacts, 3-D for points),
 //!   every sample. Every joint is checked against its URDF limits; a
 //!   failure names the joint and the time. `(q, v, θ̈)` come from central
@@ -262,8 +262,10 @@ pub fn held_trajectory(
         // Smootherstep ramp: position, velocity and acceleration continuous.
         let tau = (t / RAMP_S).min(1.0);
         let ramp = tau * tau * tau * (10.0 + tau * (6.0 * tau - 15.0));
+        // (1 − ramp)·q0 + ramp·(centre + wave): between two angles inside
+        // the limits while the ramp runs.
         for (iq, shift, wave) in &joint_waves {
-            q[*iq] = q0[*iq] + ramp * shift + wave.at(t);
+            q[*iq] = q0[*iq] + ramp * (shift + wave.at(t));
         }
         for ((c, target), chain) in contacts.iter().zip(&targets).zip(&chains) {
             solve_chain(model, &mut data, c, target, chain, t, &mut jbuf, &mut q)?;
