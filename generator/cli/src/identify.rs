@@ -439,7 +439,7 @@ fn calibration_section(md: &mut String, calibration: &Calibrated, offsets: &[(St
         Calibrated::Placements(c) => {
             writeln!(
                 md,
-                "- {} samples (logged base pose, known contact placements: 6 residuals per contact); Gauss–Newton, {} iterations, truncated at condition number {CALIBRATION_MAX_COND:e}: {} of {} directions kept, Jacobian condition number {:.3e}",
+                "- {} samples (logged base pose, known contact placements: 6 residuals per flat contact, 3 per point); Gauss–Newton, {} iterations, truncated at condition number {CALIBRATION_MAX_COND:e}: {} of {} directions kept, Jacobian condition number {:.3e}",
                 c.samples,
                 c.iterations,
                 c.kept,
