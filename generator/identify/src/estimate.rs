@@ -168,7 +168,10 @@ impl Bounds {
     /// `[min_mass, max_factor · max(m_prior, min_mass)]`, every first
     /// moment `|m·c|_k ≤ m_hi · com_radius`, inertia entries (if in the
     /// layout) within `±max_factor · (trace of the prior's I_o + 1e-3)`,
-    /// diagonal ones non-negative.
+    /// diagonal ones non-negative. The box on `m·c` does not bound the
+    /// centre of mass of a light body (`|c| ≤ m_hi·r / m`), and the mass
+    /// bound ignores the links fixed to a body: `tauforge identify` uses
+    /// [`Bounds::for_bodies`] and [`ComBox`] instead.
     pub fn from_prior(model: &Model, layout: &ParamLayout, min_mass: f64, max_factor: f64, com_radius: f64) -> Self {
         let n = layout.len();
         let mut lo = DVector::zeros(n);
