@@ -14,9 +14,14 @@
 //!   left/right symmetry constraint, and the lecture's results table;
 //! - [`calibration`]: joint-angle offsets from IMU and feet-flat,
 //!   feet-parallel constraints;
+//! - [`placement_calibration`]: joint-angle offsets from a logged base
+//!   pose and known contact placements;
 //! - [`log`]: the JSON log format and filtered differentiation;
 //! - [`synthetic`]: a "true" humanoid and constraint-consistent excitation
 //!   with both feet held, for validation;
+//! - [`rig`]: the same for any floating-base robot and contacts (base
+//!   sway, free joints within limits, contact chains by inverse
+//!   kinematics, offsets and noise levels as options);
 //! - [`urdf_write`]: the identified inertials written back into the URDF.
 
 #![deny(missing_docs)]
@@ -26,7 +31,9 @@ pub mod calibration;
 pub mod estimate;
 pub mod log;
 pub mod partial;
+pub mod placement_calibration;
 pub mod regressor;
+pub mod rig;
 pub mod synthetic;
 pub mod urdf_write;
 

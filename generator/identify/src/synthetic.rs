@@ -584,6 +584,9 @@ pub struct Noise {
     /// IMU orientation (rad): the logged orientation is the true one
     /// times `exp(n)`, `n` with this standard deviation per axis.
     pub imu: f64,
+    /// Logged base pose (motion capture): position (m) and orientation
+    /// (rad, `R·exp(n)`) with this standard deviation per axis.
+    pub base: f64,
     /// Seed.
     pub seed: u64,
 }
@@ -656,7 +659,8 @@ fn imu_frame(model: &Model) -> Result<usize, IdentifyError> {
 /// The log a robot with sensors `noise` writes of `trial` (log period
 /// `dt`): `q` with the joint angles as measured, `θ_true − δ` plus
 /// encoder noise, and the base pose as the robot's state estimator gives
-/// it (here the true one: the estimator is not simulated); the noisy
+/// it (the true one plus `noise.base`: motion capture); the sole
+/// placements (held, so those of the first sample); the noisy
 /// torques and sole wrenches of the trial; the pelvis IMU's orientation
 /// with noise. `measured_joints` names the joints whose torque is
 /// measured (`None`: all).
@@ -672,9 +676,40 @@ pub fn to_log(
     let mut g = SplitMix::new(noise.seed ^ 0x5E45_0A5E);
     let mut data = Data::<f64>::new(model);
     let mut samples = Vec::with_capacity(trial.samples.len());
+    let contacts = soles(model)?;
+    let placements = match trial.samples.first() {
+        Some(s0) => {
+            forward_kinematics(model, &mut data, &s0.q);
+            Some(
+                contacts
+                    .iter()
+                    .map(|c| {
+                        let m = frame_placement(model, &data, c.frame());
+                        let r = tauforge::engine::configuration::rot_to_quat(&m.rot);
+                        [m.trans[0], m.trans[1], m.trans[2], r[0], r[1], r[2], r[3]]
+                    })
+                    .collect(),
+            )
+        }
+        None => None,
+    };
     for (k, s) in trial.samples.iter().enumerate() {
         let reading = imu_reading(model, &mut data, &s.q, imu, noise.imu, &mut g);
         let mut q = s.q.clone();
+        if noise.base > 0.0 {
+            for x in q.iter_mut().take(3) {
+                *x += noise.base * g.normal();
+            }
+            let n = [
+                noise.base * g.normal(),
+                noise.base * g.normal(),
+                noise.base * g.normal(),
+            ];
+            let (dr, _) = tauforge::engine::configuration::exp_se3(&[0.0; 3], &n);
+            let r = tauforge::engine::spatial::quat_to_rot(q[3], q[4], q[5], q[6]);
+            let quat = tauforge::engine::configuration::rot_to_quat(&tauforge::engine::spatial::mul_mm(&r, &dr));
+            q[3..7].copy_from_slice(&quat);
+        }
         for (j, x) in q.iter_mut().skip(7).enumerate() {
             *x -= truth.joint_offsets[j];
             *x += noise.encoder * g.normal();
@@ -698,6 +733,8 @@ pub fn to_log(
         measured_joints,
         calibration: Vec::new(),
         samples,
+        placements,
+        point_contacts: false,
     })
 }
 
@@ -948,6 +985,7 @@ mod tests {
         torque: 0.2,
         encoder: 2e-5,
         imu: 1.7e-4,
+        base: 0.0,
         seed: 0,
     };
 
@@ -1152,11 +1190,23 @@ mod tests {
     /// number (so at most 3 % of the prior's error there reaches it).
     const IDENT_TOL: f64 = 1e-3;
 
-    /// Compares an estimate with the truth: total mass within 1 %, the
-    /// identifiable link masses within 5 % and their identifiable CoM
-    /// components within 5 mm, the kept directions' relative error, and the
-    /// held-out residuals within twice the noise. `com_tol`: the bound on
-    /// the whole-body CoM error over held-out poses (`None`: printed only).
+    /// What held-feet data of humanoid38 cannot recover: no single body's
+    /// mass direction is near the kept subspace. The best score
+    /// `‖V_kᵀe_m‖²` is 0.268 (the forearms) at condition number 1e3, so
+    /// the "identifiable" set is empty; this bound asserts that claim (the
+    /// docs state it), and fails if the data start identifying a body.
+    const HUMANOID38_BEST_MASS_SCORE: f64 = 0.3;
+
+    /// Compares an estimate with the truth. What it can recover, asserted:
+    /// total mass within 1 %, the kept directions as a whole within 25 %,
+    /// the whole-body CoM over held-out poses within `com_tol` (`None`:
+    /// printed only), held-out force residuals within 1.1× the injected
+    /// noise's. What it cannot: individual body masses — every mass's
+    /// identifiability score is below `max_mass_score` (then the
+    /// "identifiable" set is empty and asserted to be); with
+    /// `max_mass_score ≥ 1 − IDENT_TOL` the set must be non-empty and its
+    /// masses within 25 %, their identifiable CoM components within 10 mm
+    /// (a check over an empty set fails).
     fn check_against_truth(
         s: &Setup,
         phi: &DVector<f64>,
@@ -1164,6 +1214,7 @@ mod tests {
         max_cond: f64,
         what: &str,
         com_tol: Option<f64>,
+        max_mass_score: f64,
     ) {
         let l = &s.layout;
         let tm: f64 = (0..l.nbodies).map(|b| phi[l.mass(b)]).sum();
@@ -1223,7 +1274,7 @@ mod tests {
         let held: Vec<f64> = s.held_out.iter().map(|p| rms_error(p, phi)).collect();
         println!(
             "{what}: total mass {tm:.3} kg vs true {tm_true:.3} (CAD {:.3}), err {:.4} %; kept {} of {} directions, \
-             their relative error {:.2e}, worst kept-part link mass error {:.2} % ({worst_pm_link}); whole-body CoM err on \
+             their relative error {:.2e}, kept-subspace part of the link-mass errors up to {:.2} % ({worst_pm_link}; not a per-link accuracy: the kept directions mix links); whole-body CoM err on \
              held-out poses {:.2} mm; identifiable (‖V_kᵀe_i‖² ≥ 1 − {IDENT_TOL:e}): {} link masses {qualify:?} (worst {:.2} %; \
              best scores {best:?}), {nc} CoM components (worst {:.2} mm); held-out RMS {held:.3?} vs noise RMS {:.3?}",
             s.cad.total_mass(),
@@ -1246,10 +1297,19 @@ mod tests {
         if let Some(tol) = com_tol {
             assert!(worst_com < tol, "whole-body CoM within {tol} m: {worst_com}");
         }
-        assert!(worst_m < 0.05, "identifiable masses within 5 %");
-        assert!(worst_c < 0.005, "identifiable CoMs within 5 mm");
+        let best_score = (0..l.nbodies).map(|b| score[l.mass(b)]).fold(0.0, f64::max);
+        if max_mass_score < 1.0 - IDENT_TOL {
+            assert!(
+                best_score < max_mass_score && qualify.is_empty(),
+                "no body mass identifiable: best score {best_score} (bound {max_mass_score}), {qualify:?}"
+            );
+        } else {
+            assert!(!qualify.is_empty(), "a check over no identifiable body");
+            assert!(worst_m < 0.25, "identifiable masses within 25 %: {worst_m}");
+            assert!(worst_c < 0.010, "identifiable CoMs within 10 mm: {worst_c}");
+        }
         for (h, n) in held.iter().zip(&s.noise_rms[1..]) {
-            assert!(*h <= 2.0 * n, "held-out error {h} > 2 × noise {n}");
+            assert!(*h <= 1.1 * n, "held-out error {h} > 1.1 × noise {n}");
         }
     }
 
@@ -1282,11 +1342,20 @@ mod tests {
             1e3,
             "legs measured, least squares (prior CAD), cond 1e3",
             None,
+            HUMANOID38_BEST_MASS_SCORE,
         );
         let bounds = Bounds::from_prior(&s.cad, &s.layout, 0.05, 3.0, 0.3);
         let g = bounded(&f, &bounds, 1e3, &prior).unwrap();
         println!("gradient: {} iterations, {} at bounds", g.iterations, g.active);
-        check_against_truth(&s, &g.phi, &f, 1e3, "legs measured, gradient, cond 1e3", Some(0.005));
+        check_against_truth(
+            &s,
+            &g.phi,
+            &f,
+            1e3,
+            "legs measured, gradient, cond 1e3",
+            Some(0.005),
+            HUMANOID38_BEST_MASS_SCORE,
+        );
         // The same from the uncalibrated logs: the offsets bias the fit.
         let fu = Factored::new(&s.uncalibrated[0].a, &s.uncalibrated[0].b).unwrap();
         let gu = bounded(&fu, &bounds, 1e3, &prior).unwrap();
@@ -1298,7 +1367,17 @@ mod tests {
         }
         let sym = Symmetry::new(&s.cad, &s.layout);
         let held: Vec<&Projected> = s.held_out.iter().collect();
-        let table = results_table(&s.layout, &s.train, &held, &prior, &bounds, &sym, &[1e6, 1e3, 1e2]).unwrap();
+        let table = results_table(
+            &s.layout,
+            &s.train,
+            &held,
+            &prior,
+            &bounds,
+            None,
+            &sym,
+            &[1e6, 1e3, 1e2],
+        )
+        .unwrap();
         println!("{}", table.markdown());
         for e in &table.entries {
             if e.method == Method::Gradient {
@@ -1310,8 +1389,67 @@ mod tests {
         }
         let e = table.get(Method::Gradient, true, 1e3).unwrap();
         for (h, n) in e.errors[1..].iter().zip(&s.noise_rms[1..]) {
-            assert!(*h <= 2.0 * n, "symmetric gradient held-out {h} vs noise {n}");
+            assert!(*h <= 1.1 * n, "symmetric gradient held-out {h} vs noise {n}");
         }
+    }
+
+    /// Issue 17's second item on humanoid38: logs at 500 Hz with 1e-4 rad
+    /// encoder noise and a motion-capture base pose (1e-4 m, 1e-4 rad). The old default half window of 3 samples passes the
+    /// differentiated noise into θ̈ (cut-off ~100 Hz) and biases the total
+    /// mass; the window from the default 4 Hz cut-off does not.
+    #[test]
+    fn synthetic_differentiation_window_follows_the_sampling_rate() {
+        use crate::log::{half_window_for_cutoff, second_derivative_cutoff, DEFAULT_CUTOFF_HZ};
+        let cad = humanoid();
+        let mut truth = true_robot(&cad, 1, 0.02);
+        truth.joint_offsets.iter_mut().for_each(|x| *x = 0.0);
+        let exc = Excitation {
+            duration: 6.0,
+            dt: 0.002,
+            substeps: 2,
+            ..Excitation::trial(11)
+        };
+        let noise = Noise {
+            encoder: 1e-4,
+            base: 1e-4,
+            seed: 9,
+            ..NOISE
+        };
+        let trial = log_trial(&truth.model, &exc, &noise).unwrap();
+        let log = to_log(&truth, &trial, exc.dt, &noise, None).unwrap();
+        let t: Vec<f64> = log.samples.iter().map(|s| s.t).collect();
+        let auto = half_window_for_cutoff(&t, DEFAULT_CUTOFF_HZ, "synthetic").unwrap();
+        let at50 = half_window_for_cutoff(
+            &[0.0, 0.02, 0.04, 0.06, 0.08, 0.1, 0.12, 0.14, 0.16, 0.18, 0.2],
+            DEFAULT_CUTOFF_HZ,
+            "x",
+        )
+        .unwrap();
+        let layout = ParamLayout::new(&cad, false);
+        let prior = parameters(&cad, &layout);
+        let split = legs(&cad);
+        let bounds = Bounds::from_prior(&cad, &layout, 0.05, 3.0, 0.3);
+        let total_mass_error = |k: usize| {
+            let (samples, _) = to_samples(&cad, &log, k, "synthetic").unwrap();
+            let p = stack(&cad, &layout, &split, &samples).unwrap();
+            let f = Factored::new(&p.a, &p.b).unwrap();
+            let g = bounded(&f, &bounds, 1e3, &prior).unwrap();
+            let tm: f64 = (0..layout.nbodies).map(|b| g.phi[layout.mass(b)]).sum();
+            (tm - truth.model.total_mass()).abs() / truth.model.total_mass()
+        };
+        let (e3, ea) = (total_mass_error(3), total_mass_error(auto));
+        println!(
+            "synthetic differentiation at 500 Hz, encoders 1e-4 rad, base 1e-4 m / rad: half window 3 (cut-off {:.1} Hz) total mass error {:.2} %; \
+             half window {auto} from the {DEFAULT_CUTOFF_HZ} Hz cut-off ({:.2} Hz) {:.3} %; at 50 Hz the cut-off gives half window {at50}",
+            second_derivative_cutoff(3, exc.dt),
+            100.0 * e3,
+            second_derivative_cutoff(auto, exc.dt),
+            100.0 * ea
+        );
+        assert!(second_derivative_cutoff(auto, exc.dt) <= DEFAULT_CUTOFF_HZ);
+        assert!(second_derivative_cutoff(auto - 1, exc.dt) > DEFAULT_CUTOFF_HZ);
+        assert!(ea < 0.01, "total mass within 1 % with the chosen window: {ea}");
+        assert!(e3 > 0.01, "the old default is biased by the noise: {e3}");
     }
 
     #[test]
@@ -1327,6 +1465,14 @@ mod tests {
         );
         let bounds = Bounds::from_prior(&s.cad, &s.layout, 0.05, 3.0, 0.3);
         let g = bounded(&f, &bounds, 1e3, &prior).unwrap();
-        check_against_truth(&s, &g.phi, &f, 1e3, "base only, gradient, cond 1e3", Some(0.005));
+        check_against_truth(
+            &s,
+            &g.phi,
+            &f,
+            1e3,
+            "base only, gradient, cond 1e3",
+            Some(0.005),
+            HUMANOID38_BEST_MASS_SCORE,
+        );
     }
 }
