@@ -1,6 +1,8 @@
 //! Bit-for-bit equivalence of every emitted function with the tauforge
 //! engine, on seeded random states. Equivalent: `to_bits()` equal, except
-//! the sign of an exact zero (counted and reported) and NaN payloads.
+//! the sign of an exact zero (counted and reported); the inputs are finite,
+//! so a NaN or inf output fails even where both sides agree
+//! (`tauforge::verify::Tally::compare`).
 
 use robot as generated;
 use tauforge::engine::centroidal::centroidal_momentum_matrix;

@@ -1,7 +1,8 @@
 //! Compares a board's output (targets/README.md, format version 2; 1 is
 //! read too) with the tauforge engine run on the host on the same inputs, in
-//! the same scalar type: bit for bit, except the sign of an exact zero and
-//! NaN payloads. The `controller_*` lines are checked against the
+//! the same scalar type: bit for bit, except the sign of an exact zero; a
+//! NaN or inf output from finite inputs fails (`tauforge::verify::Tally`),
+//! NaN payloads may differ only in the controller's injected-fault inputs. The `controller_*` lines are checked against the
 //! engine-side law (`tauforge::control::law::EngineController`) on the
 //! schedule designed from the config, statuses included.
 //!
@@ -246,9 +247,18 @@ fn compare_controller<T: FromBits>(
         };
         let line =
             |name: &str| -> Result<Vec<T>, String> { Ok(raw(name)?.iter().map(|x| T::from_bits64(*x)).collect()) };
-        tally.compare("controller inputs q", k, &line("controller_q")?, &q);
-        tally.compare("controller inputs v", k, &line("controller_v")?, &v);
-        tally.compare("controller inputs schedule", k, &line("controller_schedule")?, &[sched]);
+        // The fault cases put a NaN or an infinity in the inputs on purpose;
+        // the torques stay finite (safe torque off), so they are compared
+        // strictly either way.
+        if fault.is_some() {
+            tally.compare_bad_input("controller inputs q", k, &line("controller_q")?, &q);
+            tally.compare_bad_input("controller inputs v", k, &line("controller_v")?, &v);
+            tally.compare_bad_input("controller inputs schedule", k, &line("controller_schedule")?, &[sched]);
+        } else {
+            tally.compare("controller inputs q", k, &line("controller_q")?, &q);
+            tally.compare("controller inputs v", k, &line("controller_v")?, &v);
+            tally.compare("controller inputs schedule", k, &line("controller_schedule")?, &[sched]);
+        }
         // Set and status code, compared as exact small integers.
         let got: Vec<f64> = raw("controller_status")?.iter().map(|&x| x as f64).collect();
         tally.compare("controller set+status", k, &got, &[set as f64, status as f64]);

@@ -1,10 +1,19 @@
 //! Bit-for-bit verification of emitted code against the engine.
 //!
 //! *Equivalent* means `to_bits()` equal for every output, given the same
-//! finite input and scalar type; the only differences allowed are the sign
-//! of an exact zero and the sign or payload of a NaN (both NaN). A
-//! [`Tally`] counts compared values, zero-sign differences and mismatches;
-//! anything else fails.
+//! finite input and scalar type, with no inf or NaN in the intermediates;
+//! the only differences allowed are the sign of an exact zero and the sign
+//! or payload of a NaN. A [`Tally`] counts compared values, zero-sign
+//! differences and mismatches; anything else fails.
+//!
+//! From finite inputs a NaN or infinite output can only come from a NaN or
+//! inf intermediate, which is outside the definition: [`Tally::compare`]
+//! counts such a value as `non_finite` and fails the check even when both
+//! sides agree (otherwise a function that returns NaN everywhere would
+//! pass). Deliberately non-finite inputs (the fault cases of the controller
+//! and the safe-output tests) go through [`Tally::compare_bad_input`],
+//! where both sides NaN is the allowed NaN difference and an infinity must
+//! have the same bits.
 //!
 //! An emitted crate's tests (`equivalence/tests/equivalence.rs` of its
 //! companion crate) use this module through the companion's `tauforge`
@@ -71,8 +80,13 @@ pub struct Count {
     pub values: u64,
     /// Values equal except for the sign of an exact zero.
     pub zero_sign: u64,
-    /// Values that are both NaN (allowed, but the inputs should not cause it).
+    /// Values that are both NaN, from deliberately non-finite inputs
+    /// ([`Tally::compare_bad_input`]; allowed).
     pub both_nan: u64,
+    /// NaN or infinite values from finite inputs ([`Tally::compare`]), on
+    /// either side: a NaN or inf intermediate, outside the definition of
+    /// equivalence, so a failure.
+    pub non_finite: u64,
     /// Values that differ otherwise: a failure.
     pub mismatches: u64,
 }
@@ -87,8 +101,21 @@ pub struct Tally {
 }
 
 impl Tally {
-    /// Compares `generated` with `engine` value by value.
+    /// Compares `generated` with `engine` value by value, for an output of
+    /// finite inputs: bits equal or both an exact zero; a NaN or infinity on
+    /// either side fails (`non_finite`).
     pub fn compare<T: Bits>(&mut self, function: &str, sample: usize, generated: &[T], engine: &[T]) {
+        self.compare_with(function, sample, generated, engine, false);
+    }
+
+    /// As [`Tally::compare`], for an output of deliberately non-finite
+    /// inputs: both sides NaN is allowed (counted in `both_nan`), an
+    /// infinity must have the same bits on both sides.
+    pub fn compare_bad_input<T: Bits>(&mut self, function: &str, sample: usize, generated: &[T], engine: &[T]) {
+        self.compare_with(function, sample, generated, engine, true);
+    }
+
+    fn compare_with<T: Bits>(&mut self, function: &str, sample: usize, generated: &[T], engine: &[T], bad_input: bool) {
         let c = self.counts.entry(function.to_string()).or_default();
         if generated.len() != engine.len() {
             c.mismatches += 1;
@@ -101,43 +128,49 @@ impl Tally {
         }
         for (k, (g, e)) in generated.iter().zip(engine).enumerate() {
             c.values += 1;
-            if g.bits() == e.bits() {
+            let finite = g.as_f64().is_finite() && e.as_f64().is_finite();
+            let why = if !finite && !bad_input {
+                c.non_finite += 1;
+                "non-finite output from finite inputs (a NaN or inf intermediate)"
+            } else if g.bits() == e.bits() {
                 continue;
-            }
-            if g.is_zero() && e.is_zero() {
+            } else if g.is_zero() && e.is_zero() {
                 c.zero_sign += 1;
+                continue;
             } else if g.is_nan() && e.is_nan() {
                 c.both_nan += 1;
+                continue;
             } else {
                 c.mismatches += 1;
-                if self.first_mismatches.len() < 10 {
-                    self.first_mismatches.push(format!(
-                        "{function}: sample {sample}, element {k}: generated {:e} ({:#x}), engine {:e} ({:#x})",
-                        g.as_f64(),
-                        g.bits(),
-                        e.as_f64(),
-                        e.bits()
-                    ));
-                }
+                "differ"
+            };
+            if self.first_mismatches.len() < 10 {
+                self.first_mismatches.push(format!(
+                    "{function}: sample {sample}, element {k}: {why}: generated {:e} ({:#x}), engine {:e} ({:#x})",
+                    g.as_f64(),
+                    g.bits(),
+                    e.as_f64(),
+                    e.bits()
+                ));
             }
         }
     }
 
-    /// Total mismatches.
+    /// Total failures: mismatches and non-finite values from finite inputs.
     pub fn mismatches(&self) -> u64 {
-        self.counts.values().map(|c| c.mismatches).sum()
+        self.counts.values().map(|c| c.mismatches + c.non_finite).sum()
     }
 
     /// A table of the counts.
     pub fn report(&self) -> String {
         let mut s = format!(
-            "{:<32} {:>12} {:>10} {:>9} {:>10}\n",
-            "function", "values", "zero-sign", "both-NaN", "mismatch"
+            "{:<32} {:>12} {:>10} {:>9} {:>10} {:>10}\n",
+            "function", "values", "zero-sign", "both-NaN", "non-finite", "mismatch"
         );
         for (f, c) in &self.counts {
             s += &format!(
-                "{:<32} {:>12} {:>10} {:>9} {:>10}\n",
-                f, c.values, c.zero_sign, c.both_nan, c.mismatches
+                "{:<32} {:>12} {:>10} {:>9} {:>10} {:>10}\n",
+                f, c.values, c.zero_sign, c.both_nan, c.non_finite, c.mismatches
             );
         }
         s
@@ -302,13 +335,52 @@ mod tests {
     use super::*;
 
     #[test]
-    fn verify_tally_allows_only_zero_sign_and_nan() {
+    fn verify_tally_allows_only_zero_sign() {
         let mut t = Tally::default();
-        t.compare("f", 0, &[0.0f64, 1.0, f64::NAN], &[-0.0f64, 1.0, -f64::NAN]);
+        t.compare("f", 0, &[0.0f64, 1.0], &[-0.0f64, 1.0]);
         assert!(t.check().is_ok());
         assert_eq!(t.counts["f"].zero_sign, 1);
-        assert_eq!(t.counts["f"].both_nan, 1);
         t.compare("g", 0, &[1.0f32], &[f32::from_bits(1.0f32.to_bits() + 1)]);
+        assert!(t.check().is_err());
+    }
+
+    /// A function that returns NaN (or inf) for every finite input is not
+    /// equivalent to anything, itself included.
+    #[test]
+    fn verify_tally_fails_an_all_nan_function() {
+        for bad in [f64::NAN, -f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut t = Tally::default();
+            for s in 0..100 {
+                t.compare("all_nan", s, &[bad; 3], &[bad; 3]);
+            }
+            assert_eq!(t.counts["all_nan"].non_finite, 300, "{bad}");
+            let e = t.check().unwrap_err();
+            assert!(e.contains("non-finite output from finite inputs"), "{e}");
+        }
+        // One NaN among finite values fails too, in f32.
+        let mut t = Tally::default();
+        t.compare("f", 0, &[1.0f32, f32::NAN], &[1.0f32, f32::NAN]);
+        assert!(t.check().is_err());
+    }
+
+    /// Deliberately non-finite inputs: NaN on both sides (any sign or
+    /// payload) is allowed, infinities must match, a NaN against a number
+    /// fails.
+    #[test]
+    fn verify_tally_bad_input_allows_both_nan_only() {
+        let mut t = Tally::default();
+        t.compare_bad_input(
+            "f",
+            0,
+            &[f64::NAN, f64::INFINITY, 0.0],
+            &[-f64::NAN, f64::INFINITY, -0.0],
+        );
+        assert!(t.check().is_ok(), "{:?}", t.check());
+        assert_eq!((t.counts["f"].both_nan, t.counts["f"].zero_sign), (1, 1));
+        t.compare_bad_input("g", 0, &[f64::NAN], &[0.0]);
+        assert!(t.check().is_err());
+        let mut t = Tally::default();
+        t.compare_bad_input("h", 0, &[f64::INFINITY], &[f64::NEG_INFINITY]);
         assert!(t.check().is_err());
     }
 }

@@ -3,7 +3,8 @@
 //! oblique-axis gripper, evaluated by the interpreter on ≥ 1,000 seeded
 //! random states in f64 and in f32, must give `to_bits()`-equal outputs to
 //! `Data::<f64>` / `Data::<f32>`, except the sign of an exact zero (counted
-//! and printed) and NaN payloads. Any other difference fails.
+//! and printed). A NaN or infinite output fails even where both sides
+//! agree (the inputs are finite). Any other difference fails.
 //!
 //! Run with `--nocapture` to see op counts, trace times and zero-sign
 //! counts; `--release` makes the heavy tests fast.
@@ -119,13 +120,18 @@ fn check<F: TraceFloat>(robot: &str, model: &Model, f: Function, states: &[State
         let want = numeric(f, model, &mut data, &q, &v, &a);
         assert_eq!(got.len(), want.len(), "{robot} {f:?}: output length");
         for (k, (g, w)) in got.iter().zip(&want).enumerate() {
+            // From finite inputs a NaN or ∞ is a NaN/inf intermediate,
+            // outside the equivalence: counted (and failed by the caller)
+            // even when both sides have the same bits.
+            if !(g.to_stored().is_finite() && w.to_stored().is_finite()) {
+                st.nan += 1;
+                continue;
+            }
             if g.bits() == w.bits() {
                 continue;
             }
             if g.is_zero() && w.is_zero() {
                 st.zero_sign += 1;
-            } else if g.is_nan() && w.is_nan() {
-                st.nan += 1;
             } else {
                 panic!(
                     "{robot} {} {:?}: output {k} of sample {s} differs: traced {g:?} ({:#x}), engine {w:?} ({:#x})",
@@ -172,7 +178,7 @@ fn check_robot(robot: &str, model: &Model, seed: u64, n: usize) {
              and {} NaN",
             t.samples, t.values, t.zero_sign, t.nan
         );
-        assert_eq!(t.nan, 0, "{robot}: finite inputs gave NaN");
+        assert_eq!(t.nan, 0, "{robot}: finite inputs gave NaN or inf");
     }
 }
 
@@ -318,6 +324,6 @@ fn trace_rnea_and_crba_of_50_dof_in_well_under_a_second() {
     }
     // And it is right.
     let st = states(&model, 105, 50);
-    check::<f64>("r50", &model, Function::Rnea, &st);
-    check::<f32>("r50", &model, Function::Crba, &st);
+    assert_eq!(check::<f64>("r50", &model, Function::Rnea, &st).nan, 0);
+    assert_eq!(check::<f32>("r50", &model, Function::Crba, &st).nan, 0);
 }
