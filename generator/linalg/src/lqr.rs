@@ -13,8 +13,11 @@
 //!
 //! Every design reports its closed-loop spectrum, the fastest closed-loop
 //! pole (which bounds the usable sampling period), the SVD condition number
-//! of `A` (§II-C reports 2e20 before and ~1e3 after projection) and the
-//! Riccati residual.
+//! of `A` and the Riccati residual. (§II-C reports cond(A) 2e20 before and
+//! ~1e3 after the kinetic-energy projection; tauforge does not reproduce
+//! that: on humanoid38 the projection puts the constraint singular values
+//! at roundoff but the ratio over the non-roundoff ones goes from 8.3e12 to
+//! 1.6e13, see `tauforge::control::design` and docs/controller.md.)
 
 use super::care::solve_care;
 use super::dare::solve_dare;

@@ -642,14 +642,40 @@ mod tests {
         }
     }
 
+    /// Where the switch fails on the bundled robots (README "Status",
+    /// docs/results.md): lower_body16 falls during the lift, with the swing
+    /// foot still up (measured 4.21 s; lift 3.8–5.3 s, touch-down at
+    /// `T_BACK` = 5.8 s), humanoid38 just after the touch-down (5.85 s).
+    /// Each fall time is asserted to ±0.02 s, and its phase.
+    #[test]
+    fn contact_switch_where_the_bundled_robots_fall() {
+        let mut bad = Vec::new();
+        for (name, t_fall) in SWITCH_FALLS {
+            let (model, c) = design_with_single_support(name);
+            let cs = ContactSwitch::prepare(&model, &c).unwrap();
+            let r = run(&model, &c, &cs, SimOptions::default()).unwrap();
+            println!("{name}: {r:?}");
+            match &r.fall {
+                Some((t, _)) if (t - t_fall).abs() <= 0.02 => {}
+                other => bad.push(format!("{name}: fall {other:?}, expected at {t_fall} s")),
+            }
+        }
+        assert!(bad.is_empty(), "{bad:?}");
+        assert!(SWITCH_FALLS[0].1 > T_LIFT && SWITCH_FALLS[0].1 < T_DOWN);
+        assert!(SWITCH_FALLS[1].1 > T_BACK);
+    }
+
+    /// (robot, measured fall time in s) of
+    /// [`contact_switch_where_the_bundled_robots_fall`].
+    const SWITCH_FALLS: [(&str, f64); 2] = [("lower_body16", 4.21), ("humanoid38", 5.85)];
+
     /// talos_reduced (example-robot-data) completes the switch with its
     /// example config (`q_slide = 3e6`, the contact-wrench cost); with
     /// `q_slide = 0` it falls at touch-down (6.07 s, the sole sliding on its
     /// inner edge, module doc), so the test can fail.
     #[test]
     fn contact_switch_talos_reduced_completes() {
-        if std::env::var_os("EXAMPLE_ROBOT_DATA").is_none() {
-            eprintln!("!!!!!!!! EXAMPLE_ROBOT_DATA not set — talos_reduced contact-switch test NOT RUN !!!!!!!!");
+        if tauforge::testdata::require_example_robot_data("contact_switch_talos_reduced_completes").is_none() {
             return;
         }
         let (model, c) = design_with_single_support("talos_reduced");

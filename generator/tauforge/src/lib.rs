@@ -22,7 +22,9 @@
 //!   pipeline design → trace → emit → write;
 //! - [`verify`]: the bit-for-bit comparison the emitted crates' tests run;
 //! - [`rng`]: the seeded SplitMix64 of the stiffness fit, the simulator's
-//!   noise and the synthetic identification data.
+//!   noise and the synthetic identification data;
+//! - [`testdata`]: where tests find example-robot-data (missing: a failure
+//!   in CI, a printed skip elsewhere).
 //!
 //! ```no_run
 //! use tauforge::model::urdf::{load, LoadOptions};
@@ -45,6 +47,7 @@ pub mod engine;
 pub mod model;
 pub mod reduce;
 pub mod rng;
+pub mod testdata;
 pub mod trace;
 pub mod verify;
 

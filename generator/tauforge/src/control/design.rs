@@ -245,7 +245,11 @@ pub struct SingularCensus {
     /// `σ_max / min{σ > n·u·σ_max}` (the paper's "ratio between the
     /// largest and smallest non-zero singular value").
     pub cond_nonzero: f64,
-    /// `σ_max / min{σ > SIGNIFICANT_RTOL·σ_max}`.
+    /// `σ_max / min{σ > SIGNIFICANT_RTOL·σ_max}`: at most
+    /// `1 / SIGNIFICANT_RTOL` by construction, and for the linearized `A`
+    /// (whose identity block contributes singular values 1) just
+    /// `σ_max(Γ)` when that exceeds 1 — a size, not a test of the
+    /// projection.
     pub cond_significant: f64,
 }
 
@@ -570,11 +574,53 @@ mod tests {
             "census unprojected {:?}\ncensus projected   {:?}\nconstraint leak ‖(I−P)Γ‖/‖Γ‖ = {:.3e}",
             d.census_unprojected, d.census_projected, d.constraint_leak
         );
-        // The projection removes the "small but not zero" singular values
-        // that are constraint noise: what stays small is the physical
-        // zero-stiffness directions of Γ inside null(J_c).
-        assert!(d.census_projected.small < d.census_unprojected.small);
-        assert!(d.census_projected.cond_significant < 1e4);
+        // What the projection does here (Mason 2014 §II-C; measured, and
+        // docs/controller.md). A = [[0, I], [Γ, 0]] (Λ = 0 at rest), so A's
+        // singular values are NV ones and Γ's. Γ has rank ≤ NV − 12 in exact
+        // arithmetic (J_cΓ = 0 at an equilibrium); the numerical Γ's 18
+        // near-zero singular values spread from 1.8e-6 down to 4e-14, 13 of
+        // them above the roundoff floor n·u·σ_max ≈ 1.3e-11. PΓ puts 16 at
+        // roundoff (≤ 3e-13: the 12 constraint directions and 4 exact
+        // zero-stiffness ones); 2 stay, 4.4e-8 and 5.1e-11, physical
+        // zero-stiffness directions inside null(J_c) measured through the
+        // O(ε²) finite differences. So the projection cleans the rank
+        // decision (the gap below Γ's smallest significant value, 10.1,
+        // grows from 5.7e6 to 2.3e8) but does not make A well conditioned:
+        // σ_max/σ_min over the values above roundoff goes from 8.3e12 to
+        // 1.6e13, not Mason's 2e20 → ~1e3. Over the significant values
+        // (> 1e-6·σ_max) the ratio is σ_max(Γ)/1 = 794 (the identity
+        // block's 1 is the smallest) before and after: it matches Mason's
+        // ~1e3 in size but cannot tell the two apart, so it is not asserted.
+        let gap = |c: &SingularCensus, sv: &[f64]| {
+            let small_max = sv
+                .iter()
+                .copied()
+                .filter(|&s| s <= SIGNIFICANT_RTOL * c.sigma_max)
+                .fold(0.0, f64::max);
+            let sig_min = sv
+                .iter()
+                .copied()
+                .filter(|&s| s > SIGNIFICANT_RTOL * c.sigma_max && s != 1.0)
+                .fold(f64::INFINITY, f64::min);
+            sig_min / small_max
+        };
+        let sv_g = singular_values(&d.linearization.gamma).unwrap();
+        let sv_pg = singular_values(&(&d.projection.p * &d.linearization.gamma)).unwrap();
+        let (gap_before, gap_after) = (gap(&d.census_unprojected, &sv_g), gap(&d.census_projected, &sv_pg));
+        println!("gap below Γ's smallest significant singular value: {gap_before:.3e} → {gap_after:.3e}");
+        assert_eq!(d.census_unprojected.significant, 2 * nv - 18);
+        assert_eq!(d.census_projected.significant, 2 * nv - 18);
+        assert!(d.census_unprojected.roundoff < 12, "{:?}", d.census_unprojected);
+        assert!(
+            d.census_projected.roundoff >= 12 && d.census_projected.small <= 2,
+            "{:?}",
+            d.census_projected
+        );
+        assert!(gap_after > 1e8 && gap_before < 1e7 && gap_after > 10.0 * gap_before);
+        // Not Mason's ~1e3: a regression test of what the docs say, which
+        // fails (and the docs must change) if the projection starts to fix
+        // the conditioning.
+        assert!(d.cond_a_unprojected.1 > 1e12 && d.cond_a_projected.1 > 1e12);
         assert!(d.constraint_leak < 1e-6);
         println!(
             "CARE residual {:.3e}, max Re λ {:.3e}, fastest pole {:.3e} rad/s, ρ(1 kHz) {:.6}, neglected {:.3e}",
@@ -750,7 +796,7 @@ mod tests {
     #[test]
     fn design_talos_reduced_half_sitting() {
         use crate::control::nominal::{nominal_pose_flat, tests::talos_half_sitting, NominalOptions};
-        let Some((model, joints, l, r)) = talos_half_sitting() else {
+        let Some((model, joints, l, r)) = talos_half_sitting("design_talos_reduced_half_sitting") else {
             return;
         };
         let nv = model.nv;

@@ -491,44 +491,13 @@ pub(crate) mod tests {
     use super::*;
     use crate::control::linearize::tests::humanoid;
     use crate::model::urdf::{load, LoadOptions};
-    use std::path::PathBuf;
-
-    /// The example-robot-data `robots` directory: `$EXAMPLE_ROBOT_DATA`,
-    /// else the oracle venv next to the crate. `None` if absent.
-    pub(crate) fn example_robot_data() -> Option<PathBuf> {
-        if let Ok(p) = std::env::var("EXAMPLE_ROBOT_DATA") {
-            let p = PathBuf::from(p);
-            if p.is_dir() {
-                return Some(p);
-            }
-        }
-        let lib = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/oracle/.venv/lib");
-        let mut dirs: Vec<PathBuf> = std::fs::read_dir(&lib)
-            .ok()?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| {
-                p.file_name()
-                    .and_then(|n| n.to_str())
-                    .is_some_and(|n| n.starts_with("python3"))
-            })
-            .collect();
-        dirs.sort();
-        dirs.into_iter()
-            .map(|d| d.join("site-packages/cmeel.prefix/share/example-robot-data/robots"))
-            .find(|p| p.is_dir())
-    }
 
     /// talos_reduced and its half-sitting joint angles (example-robot-data's
     /// talos srdf), with the left and right sole frames; `None` (after a
-    /// loud message) if example-robot-data is not installed.
-    pub(crate) fn talos_half_sitting() -> Option<(Model, Vec<f64>, usize, usize)> {
-        let Some(dir) = example_robot_data() else {
-            eprintln!(
-                "\n!!!!!!!! SKIPPED: example-robot-data not found (set EXAMPLE_ROBOT_DATA to its \
-                 `robots` dir or create tests/oracle/.venv) — talos_reduced test NOT RUN !!!!!!!!\n"
-            );
-            return None;
-        };
+    /// printed skip) if example-robot-data is not installed; in CI a missing
+    /// install fails ([`crate::testdata::require_example_robot_data`]).
+    pub(crate) fn talos_half_sitting(test: &str) -> Option<(Model, Vec<f64>, usize, usize)> {
+        let dir = crate::testdata::require_example_robot_data(test)?;
         let path = dir.join("talos_data/robots/talos_reduced.urdf");
         let path = path.to_str().expect("utf-8 path");
         let model = load(path, &LoadOptions::default())
@@ -661,7 +630,7 @@ pub(crate) mod tests {
 
     #[test]
     fn nominal_talos_reduced_half_sitting() {
-        let Some((model, joints, l, r)) = talos_half_sitting() else {
+        let Some((model, joints, l, r)) = talos_half_sitting("nominal_talos_reduced_half_sitting") else {
             return;
         };
         let contacts = [Contact::Flat6D { frame: l }, Contact::Flat6D { frame: r }];
