@@ -245,9 +245,10 @@ mod tests {
     use super::*;
     use crate::scenario::tests::setup;
 
-    /// humanoid38 stand → squat_0.6: the path keeps the feet; with the
-    /// inverse-dynamics feed-forward the robot gets there (figures
-    /// printed, the table's variant reported).
+    /// humanoid38 stand → squat_0.6: the path keeps the feet; both the
+    /// table (docs/results.md: final CoM error 0.22 mm) and the
+    /// inverse-dynamics feed-forward (0.21 mm) get there, each with a final
+    /// CoM error below [`POSE_CHANGE_COM_BOUND`].
     #[test]
     fn pose_change_humanoid38_stand_to_squat() {
         let (model, c) = setup();
@@ -264,9 +265,11 @@ mod tests {
         for id in [false, true] {
             let r = run(model, c, &pc, SimOptions::default(), id).unwrap();
             println!("{r:?}");
-            if id {
-                assert!(r.reached, "{r:?}");
-            }
+            assert!(r.reached && r.fall.is_none(), "{r:?}");
+            assert!(r.final_com_error < POSE_CHANGE_COM_BOUND, "{r:?}");
         }
     }
+
+    /// Bound of the final CoM error (m) of the pose-change test.
+    const POSE_CHANGE_COM_BOUND: f64 = 0.5e-3;
 }

@@ -715,6 +715,70 @@ pub(crate) mod tests {
         assert!(r.peak_com_error > 1e-3, "the push did nothing: {r:?}");
     }
 
+    /// The headline push figure (README "Status", docs/results.md "Push
+    /// recovery"): the full LQR of examples/humanoid38.toml recovers the
+    /// scenario's own 200 N × 0.1 s push-back, and its largest rejected
+    /// push is 20.4 N·s — recovered at 200, 202 and 204 N, falls at 205 N:
+    /// the margin above 200 N is 2.0–2.5 %, resolved to 1 N (0.5 %).
+    #[test]
+    fn scenario_full_lqr_push_back_200_n_and_its_margin() {
+        let b = bench("lqr", 5e-4);
+        let s = scenario("push-back").unwrap();
+        assert_eq!(s.force, 200.0);
+        let mut bad = Vec::new();
+        for (f, recovered) in PUSH_BACK_MARGIN {
+            let r = b.run(s, f).unwrap();
+            println!(
+                "push-back {f} N: {:?}, peak CoM error {:.1} mm",
+                r.outcome,
+                r.peak_com_error * 1e3
+            );
+            if (r.outcome == Outcome::Recovered) != recovered {
+                bad.push(format!("{f} N: {:?}", r.outcome));
+            }
+        }
+        assert!(bad.is_empty(), "{bad:?}");
+    }
+
+    /// Forces (N) of [`scenario_full_lqr_push_back_200_n_and_its_margin`]
+    /// and whether each is recovered.
+    const PUSH_BACK_MARGIN: [(f64, bool); 4] = [(200.0, true), (202.0, true), (204.0, true), (205.0, false)];
+
+    /// The talos_reduced figure of README "Status" and docs/results.md:
+    /// the full LQR of examples/talos_reduced.toml rejects 17.8 N·s on the
+    /// back — recovered at 178 N, falls at 179 N (1 N resolution).
+    #[test]
+    fn scenario_full_lqr_push_back_margin_talos_reduced() {
+        if tauforge::testdata::require_example_robot_data("scenario_full_lqr_push_back_margin_talos_reduced").is_none()
+        {
+            return;
+        }
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/talos_reduced.toml");
+        let cfg = Config::from_toml_file(std::path::Path::new(path)).unwrap();
+        let model = cfg.load_model().unwrap();
+        let c = cfg.design_controller(&model).unwrap().unwrap();
+        let e = &c.schedule.entries[0];
+        let pol = crate::controllers::policy(&model, &c, "lqr", &e.pose).unwrap();
+        let b = Bench::new(&model, &e.q0, feet_of(&c, e.set).unwrap(), SimOptions::default(), pol).unwrap();
+        let s = scenario("push-back").unwrap();
+        let mut bad = Vec::new();
+        for (f, recovered) in PUSH_BACK_MARGIN_TALOS {
+            let r = b.run(s, f).unwrap();
+            println!(
+                "talos_reduced push-back {f} N: {:?}, peak CoM error {:.1} mm",
+                r.outcome,
+                r.peak_com_error * 1e3
+            );
+            if (r.outcome == Outcome::Recovered) != recovered {
+                bad.push(format!("{f} N: {:?}", r.outcome));
+            }
+        }
+        assert!(bad.is_empty(), "{bad:?}");
+    }
+
+    /// Forces (N) of [`scenario_full_lqr_push_back_margin_talos_reduced`].
+    const PUSH_BACK_MARGIN_TALOS: [(f64, bool); 2] = [(178.0, true), (179.0, false)];
+
     #[test]
     fn scenario_fall_detector_triggers_far_above_the_bound() {
         let (model, c) = setup();

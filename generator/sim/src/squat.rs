@@ -357,32 +357,63 @@ mod tests {
         assert_eq!(interpolate(&p[..1], 5.0), 0.0);
     }
 
-    /// The 1 Hz squat on humanoid38 at ±1.8 cm, all three variants run
-    /// (figures printed); with the inverse-dynamics feed-forward no fall and
-    /// the RMS base-height error below 1 mm (measured 0.07 mm). The constant
-    /// τ₀ variants fall (measured: base tilt at 0.5 s; a sole slides at
-    /// 0.33 s), reported, not asserted.
+    /// The 1 Hz squat on humanoid38, the cells of the docs/results.md
+    /// "Squat" table at 1 Hz: at ±1.8 cm the fixed K with τ₀ falls
+    /// (0.53 s), the scheduled K tracks (RMS / peak 4.42 / 6.95 mm), the
+    /// fixed K with the inverse-dynamics feed-forward tracks best
+    /// (0.09 / 0.16 mm, below [`SQUAT_BOUND`]); at ±5 cm even that falls
+    /// (0.26 s: the ankle-pitch stop, README "Status"). Fall times to
+    /// ±0.02 s, RMS errors to ±10 %.
     #[test]
     fn squat_1hz_humanoid38_tracks_without_falling() {
         let (model, c) = setup();
-        let sq = Squat::prepare(model, c, 0, SQUAT_REACHABLE).unwrap();
-        for g in SquatGains::ALL {
+        let mut bad = Vec::new();
+        for (amplitude, g, want) in SQUAT_CELLS {
+            let sq = Squat::prepare(model, c, 0, amplitude).unwrap();
             let r = run(model, c, &sq, SimOptions::default(), 1.0, g).unwrap();
             println!(
-                "1 Hz squat, {} gains: RMS z {:.2} mm, peak {:.2} mm, RMS base {:.2} mm, peak |τ|/limit {:.2} ({}), fall {:?}, {:.1}× real time",
-                r.gains, r.rms_z * 1e3, r.peak_z * 1e3, r.rms_base * 1e3, r.peak_effort_ratio, r.peak_effort_joint, r.fall, r.sim_time / r.wall_time
+                "1 Hz ±{:.1} cm squat, {} gains: RMS z {:.3} mm, peak {:.3} mm, RMS base {:.2} mm, peak |τ|/limit {:.2} ({}), fall {:?}, {:.1}× real time",
+                amplitude * 1e2, r.gains, r.rms_z * 1e3, r.peak_z * 1e3, r.rms_base * 1e3, r.peak_effort_ratio, r.peak_effort_joint, r.fall, r.sim_time / r.wall_time
             );
-            if g == SquatGains::FixedInverseDynamics {
-                assert!(r.fall.is_none(), "{:?}", r.fall);
-                assert!(
-                    r.rms_z.is_finite() && r.rms_z < SQUAT_BOUND,
-                    "RMS {:.2} mm",
+            let ok = match (want, &r.fall) {
+                (SquatCell::Falls(t), Some((tf, _))) => (tf - t).abs() <= 0.02,
+                (SquatCell::Tracks(rms), None) => (r.rms_z / rms - 1.0).abs() <= 0.1 && r.trace.len() > 4900,
+                _ => false,
+            };
+            if !ok {
+                bad.push(format!(
+                    "±{amplitude} m, {}: {:?}, RMS {:.3} mm; expected {want:?}",
+                    r.gains,
+                    r.fall,
                     r.rms_z * 1e3
-                );
-                assert!(r.trace.len() > 4900, "{} samples", r.trace.len());
+                ));
+            }
+            if g == SquatGains::FixedInverseDynamics && amplitude == SQUAT_REACHABLE {
+                assert!(r.rms_z < SQUAT_BOUND, "RMS {:.2} mm", r.rms_z * 1e3);
             }
         }
+        assert!(bad.is_empty(), "{bad:?}");
     }
+
+    /// What a squat run of the table gives: a fall at (s after the squat
+    /// starts) or tracking with an RMS base-height error (m).
+    #[derive(Clone, Copy, Debug)]
+    enum SquatCell {
+        Falls(f64),
+        Tracks(f64),
+    }
+
+    /// The 1 Hz cells of docs/results.md's squat table the test checks.
+    const SQUAT_CELLS: [(f64, SquatGains, SquatCell); 4] = [
+        (SQUAT_REACHABLE, SquatGains::Fixed, SquatCell::Falls(0.53)),
+        (SQUAT_REACHABLE, SquatGains::Scheduled, SquatCell::Tracks(4.42e-3)),
+        (
+            SQUAT_REACHABLE,
+            SquatGains::FixedInverseDynamics,
+            SquatCell::Tracks(0.09e-3),
+        ),
+        (0.05, SquatGains::FixedInverseDynamics, SquatCell::Falls(0.26)),
+    ];
 
     /// The humanoid's upright squat is bounded by its ankle-pitch limit
     /// (−0.35 rad: ≈ 4.9 cm of depth); the test's amplitude stays inside.
