@@ -4,11 +4,13 @@
 //! - `tauforge generate INPUT --out DIR [--fixed-base] [--lenient] [--scalar f32|f64] [--frames A,B] [--name NAME]`
 //! - `tauforge simulate CONFIG --scenario NAME [--controller NAME] [--frequency F] [--amplitude A] [--json]`
 //! - `tauforge benchmark CONFIG [--out DIR] [--quick]`
+//! - `tauforge export-mjcf INPUT --out robot.xml`
 //! - `tauforge eval URDF [--fixed-base] [--couple-mimic] [--lenient] --input SAMPLES.json [--frames A,B]`
 //! - `tauforge identify CAD.urdf --log LOG.json --out IDENTIFIED.urdf [--report report.md] [--max-cond 1e3] [--symmetric] [--half-window 3] [--no-calibrate] [--imu-frame imu]`
 
 pub mod benchmark;
 pub mod eval;
+pub mod export_mjcf;
 pub mod generate;
 pub mod identify;
 pub mod inspect;
@@ -89,6 +91,14 @@ enum Command {
         /// Crates sharing a CARGO_TARGET_DIR need distinct names.
         #[arg(long)]
         name: Option<String>,
+    },
+    /// Write the robot as a MuJoCo model (MJCF): same tree, inertias and limits, motors, contact geometry, floor (docs/mujoco.md).
+    ExportMjcf {
+        /// A URDF or a TOML config (its [[contacts]] become collision geometry, its first pose a keyframe).
+        input: PathBuf,
+        /// The MJCF file to write.
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Evaluate the engine on samples and print JSON (see docs/cli.md for the format).
     Eval {
@@ -235,6 +245,7 @@ where
                 trace,
             },
         ),
+        Command::ExportMjcf { input, out } => export_mjcf::run(&input, &out),
         Command::Eval { robot, input, frames } => eval::run(&robot, &input, &frames),
         Command::Identify {
             robot,

@@ -16,7 +16,9 @@
 //! [`squat`] (Mason 2014 Fig. 6), [`pose_change`] (a move to a new
 //! nominal pose), [`contact_switch`] (double → single → double support),
 //! [`qp`] (the QP torque map), [`plots`], [`heatmap`] and [`figures`]
-//! (the PNGs of the benchmark, the gain tables and the reduced modes).
+//! (the PNGs of the benchmark, the gain tables and the reduced modes),
+//! [`mjcf`] (the robot as a MuJoCo model) and, with the `mujoco` feature,
+//! `mujoco` (the controllers and pushes on MuJoCo 3.17.0).
 #![deny(missing_docs)]
 #![forbid(unsafe_code)]
 
@@ -29,6 +31,9 @@ pub mod feedforward;
 pub mod figures;
 pub mod heatmap;
 pub mod integrator;
+pub mod mjcf;
+#[cfg(feature = "mujoco")]
+pub mod mujoco;
 pub mod plots;
 pub mod pose_change;
 pub mod qp;

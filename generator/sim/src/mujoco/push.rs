@@ -1,0 +1,221 @@
+//! The push scenarios of [`crate::scenario`] on MuJoCo ([`super::backend`]),
+//! with physical fall criteria only (docs/mujoco.md):
+//!
+//! **Fall** (any of, checked after every control tick):
+//! - a sole corner lifts more than [`FOOT_MOTION`] above, or slides more
+//!   than [`FOOT_MOTION`] horizontally from, where it is at q₀;
+//! - the base tilts more than [`MAX_TILT`];
+//! - the base origin drops more than [`BASE_DROP`] below its height at q₀.
+//!
+//! **Recovered** as in the in-house simulator: no fall, and at the end of
+//! the window ([`RECOVERY_WINDOW`] after the push) the CoM is within
+//! [`COM_TOL`] of that of q₀ and ‖θ̇‖∞ < [`JOINT_RATE_TOL`].
+//!
+//! The robot starts at q₀ at rest and settles [`SETTLE`] under the
+//! controller before the push, like the in-house benchmark.
+
+use super::backend::MjSim;
+use crate::controllers::SimPolicy;
+use crate::integrator::{Foot, Push};
+use crate::mjcf::{MjcfContact, MjcfOptions};
+use crate::scenario::{
+    Outcome, RunReport, Scenario, COM_TOL, FOOT_MOTION, JOINT_RATE_TOL, MAX_TILT, RECOVERY_WINDOW, SETTLE,
+};
+use tauforge::engine::com::center_of_mass;
+use tauforge::engine::kinematics::{forward_kinematics, frame_placement};
+use tauforge::engine::Data;
+use tauforge::model::Model;
+
+/// Largest drop of the base origin (m).
+pub const BASE_DROP: f64 = 0.10;
+
+/// World positions of every foot's corners at q.
+fn corners_at(model: &Model, data: &mut Data<f64>, feet: &[Foot], q: &[f64]) -> Vec<Vec<[f64; 3]>> {
+    forward_kinematics(model, data, q);
+    feet.iter()
+        .map(|f| {
+            let m = frame_placement(model, data, f.frame);
+            f.corners
+                .iter()
+                .map(|c| {
+                    let r = &m.rot;
+                    [
+                        r[0][0] * c[0] + r[0][1] * c[1] + r[0][2] * c[2] + m.trans[0],
+                        r[1][0] * c[0] + r[1][1] * c[1] + r[1][2] * c[2] + m.trans[1],
+                        r[2][0] * c[0] + r[2][1] * c[1] + r[2][2] * c[2] + m.trans[2],
+                    ]
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// A robot settled in MuJoCo, ready to be pushed.
+#[derive(Clone, Debug)]
+pub struct MjBench<'m> {
+    /// The settled simulation.
+    pub sim: MjSim<'m>,
+    /// The policy (cloned per run).
+    pub policy: SimPolicy<'m>,
+    /// The feet watched.
+    pub feet: Vec<Foot>,
+    /// Nominal CoM (that of q₀).
+    pub com_nominal: [f64; 3],
+    /// Sole corners at q₀ (world).
+    pub corners0: Vec<Vec<[f64; 3]>>,
+    /// Base height at q₀.
+    pub base_z0: f64,
+    /// Wall time of the settling (s).
+    pub settle_wall: f64,
+    /// The fall of the settling, if it fell.
+    pub settle_fall: Option<(f64, String)>,
+    /// The nominal q₀.
+    pub q0: Vec<f64>,
+}
+
+impl<'m> MjBench<'m> {
+    /// MuJoCo at q₀ at rest on the MJCF of `model` with `contacts` and
+    /// options `o`, the policy ticking every `control_dt`, settled for
+    /// [`SETTLE`].
+    pub fn new(
+        model: &'m Model,
+        q0: &[f64],
+        feet: Vec<Foot>,
+        contacts: &[MjcfContact],
+        o: &MjcfOptions,
+        control_dt: f64,
+        policy: SimPolicy<'m>,
+    ) -> Result<Self, String> {
+        let t0 = std::time::Instant::now();
+        let mut data = Data::<f64>::new(model);
+        let com_nominal = center_of_mass(model, &mut data, q0);
+        let corners0 = corners_at(model, &mut data, &feet, q0);
+        let sim = MjSim::new(model, contacts, o, control_dt, q0, &vec![0.0; model.nv])?;
+        let mut b = MjBench {
+            sim,
+            policy,
+            feet,
+            com_nominal,
+            corners0,
+            base_z0: q0[2],
+            settle_wall: 0.0,
+            settle_fall: None,
+            q0: q0.to_vec(),
+        };
+        let mut pol = b.policy.clone();
+        let mut data = Data::<f64>::new(model);
+        while b.sim.t < SETTLE - 0.5 * control_dt {
+            b.sim.tick(&mut pol)?;
+            if b.settle_fall.is_none() {
+                let (q, _) = b.sim.state();
+                if let Some(r) = b.fall(&mut data, &q) {
+                    b.settle_fall = Some((b.sim.t, r));
+                }
+            }
+        }
+        b.settle_wall = t0.elapsed().as_secs_f64();
+        Ok(b)
+    }
+
+    /// The reason of a fall at q, if any.
+    pub fn fall(&self, data: &mut Data<f64>, q: &[f64]) -> Option<String> {
+        // Base tilt: the base z axis against the world's.
+        let (x, y) = (q[3], q[4]);
+        let r22 = 1.0 - 2.0 * (x * x + y * y);
+        if r22 < MAX_TILT.cos() {
+            return Some(format!("base tilt {:.1}°", r22.clamp(-1.0, 1.0).acos().to_degrees()));
+        }
+        if self.base_z0 - q[2] > BASE_DROP {
+            return Some(format!("base dropped {:.1} cm", (self.base_z0 - q[2]) * 1e2));
+        }
+        let now = corners_at(self.sim.model, data, &self.feet, q);
+        for (fi, (cs, cs0)) in now.iter().zip(&self.corners0).enumerate() {
+            for (ci, (c, c0)) in cs.iter().zip(cs0).enumerate() {
+                let lift = c[2] - c0[2];
+                let slide = ((c[0] - c0[0]).powi(2) + (c[1] - c0[1]).powi(2)).sqrt();
+                if lift > FOOT_MOTION || slide > FOOT_MOTION {
+                    return Some(format!(
+                        "{} corner {ci} lifted {:.1} mm / slid {:.1} mm",
+                        self.feet[fi].name,
+                        lift * 1e3,
+                        slide * 1e3
+                    ));
+                }
+            }
+        }
+        None
+    }
+
+    /// Pushes with scenario `s` at `force` N (0: no push, the robot just
+    /// stands for the window) and watches for the window.
+    pub fn run(&self, s: &Scenario, force: f64) -> Result<RunReport, String> {
+        let t0 = std::time::Instant::now();
+        let mut sim = self.sim.clone();
+        let model = sim.model;
+        let frame = s
+            .frame(model)
+            .ok_or_else(|| format!("scenario {}: the robot has none of the links {:?}", s.name, s.links))?;
+        let start = sim.t;
+        if force != 0.0 {
+            sim.push(Push {
+                frame,
+                point: s.point,
+                force: [force * s.direction[0], force * s.direction[1], force * s.direction[2]],
+                start,
+                duration: s.duration,
+            })?;
+        }
+        let mut policy = self.policy.clone();
+        let mut data = Data::<f64>::new(model);
+        let nominal = self.com_nominal;
+        let err = |c: [f64; 3]| {
+            ((c[0] - nominal[0]).powi(2) + (c[1] - nominal[1]).powi(2) + (c[2] - nominal[2]).powi(2)).sqrt()
+        };
+        let end = start + s.duration + RECOVERY_WINDOW;
+        let (mut peak, mut trace, mut fall) = (0.0f64, Vec::new(), None);
+        let mut frames = Vec::new();
+        let q0j = &self.q0[7..];
+        let mut k = 0u64;
+        while sim.t < end - 0.5 * sim.control_dt {
+            sim.tick(&mut policy)?;
+            let (q, _) = sim.state();
+            if let Some(r) = self.fall(&mut data, &q) {
+                fall = Some((sim.t - start, r));
+                break;
+            }
+            let e = err(center_of_mass(model, &mut data, &q));
+            peak = peak.max(e);
+            trace.push((sim.t - start, e));
+            k += 1;
+            if k.is_multiple_of(10) {
+                frames.push((
+                    sim.t - start,
+                    q.clone(),
+                    q[7..].iter().zip(q0j).map(|(a, b)| a - b).collect(),
+                    sim.tau.clone(),
+                ));
+            }
+        }
+        let (q, v) = sim.state();
+        let final_err = err(center_of_mass(model, &mut data, &q));
+        peak = peak.max(final_err);
+        let joint_rate = v[6..].iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        let outcome = match fall {
+            Some((t, reason)) => Outcome::Fall { t, reason },
+            None if final_err < COM_TOL && joint_rate < JOINT_RATE_TOL => Outcome::Recovered,
+            None => Outcome::NotRecovered {
+                com_error: final_err,
+                joint_rate,
+            },
+        };
+        Ok(RunReport {
+            outcome,
+            peak_com_error: peak,
+            final_com_error: final_err,
+            sim_time: sim.t,
+            wall_time: t0.elapsed().as_secs_f64(),
+            com_trace: trace,
+            frames,
+        })
+    }
+}
