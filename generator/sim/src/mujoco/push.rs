@@ -219,3 +219,74 @@ impl<'m> MjBench<'m> {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mjcf::contacts_of;
+    use crate::scenario::{feet_of, scenario};
+
+    /// humanoid38's full LQR in MuJoCo, settled at the first table pose.
+    fn humanoid_bench(name: &str) -> MjBench<'static> {
+        let (model, c) = crate::scenario::tests::setup();
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/humanoid38.toml");
+        let cfg = tauforge::config::Config::from_toml_file(std::path::Path::new(path)).expect("config");
+        let contacts = contacts_of(&cfg, model).expect("contacts");
+        let e = &c.schedule.entries[0];
+        let feet = feet_of(c, e.set).expect("feet");
+        let pol = crate::controllers::policy(model, c, name, &e.pose).expect("policy");
+        let dt = c.resolved.options.dt.unwrap_or(1e-3);
+        MjBench::new(model, &e.q0, feet, &contacts, &MjcfOptions::default(), dt, pol).expect("MuJoCo bench")
+    }
+
+    /// The emitted tick (the engine-side law, the runtime's `step`) in
+    /// MuJoCo at the config's 1 kHz, ZOH, 0.5 ms physics: humanoid38's full
+    /// LQR settles without a fall, stands 3.1 s unpushed (recovered: CoM
+    /// within 1 cm of q₀'s), and recovers 100 N × 0.1 s on the back of the
+    /// torso. A 300 N × 0.1 s push (30 N·s, beyond the ≈ 24 N·s
+    /// capture-point bound) is not recovered, so the criteria can fail.
+    #[test]
+    fn mujoco_full_lqr_stands_and_recovers_a_100n_back_push() {
+        let b = humanoid_bench("lqr");
+        assert_eq!(b.settle_fall, None);
+        let s = scenario("push-back").expect("push-back");
+        let stand = b.run(s, 0.0).expect("run");
+        println!(
+            "unpushed: {:?}, CoM error peak {:.2} mm",
+            stand.outcome,
+            stand.peak_com_error * 1e3
+        );
+        assert_eq!(stand.outcome, Outcome::Recovered);
+        assert!(stand.sim_time - SETTLE >= 2.0);
+        let r = b.run(s, 100.0).expect("run");
+        println!(
+            "100 N back: {:?}, CoM error peak {:.1} mm",
+            r.outcome,
+            r.peak_com_error * 1e3
+        );
+        assert_eq!(r.outcome, Outcome::Recovered);
+        let big = b.run(s, 300.0).expect("run");
+        println!("300 N back: {:?}", big.outcome);
+        assert!(matches!(big.outcome, Outcome::Fall { .. }), "{:?}", big.outcome);
+    }
+
+    #[test]
+    #[ignore = "exploration: cargo test --features mujoco -- --ignored mujoco_push_sweep --nocapture"]
+    fn mujoco_push_sweep() {
+        let b = humanoid_bench("lqr");
+        println!("settle fall: {:?}", b.settle_fall);
+        for name in ["push-back", "push-front", "push-side", "push-shoulder"] {
+            let s = scenario(name).unwrap();
+            for f in [0.0, 100.0, 150.0, 200.0, 250.0, 300.0] {
+                let r = b.run(s, f).unwrap();
+                println!(
+                    "{name} {f} N: {:?} peak {:.1} mm final {:.1} mm wall {:.1} s",
+                    r.outcome,
+                    r.peak_com_error * 1e3,
+                    r.final_com_error * 1e3,
+                    r.wall_time
+                );
+            }
+        }
+    }
+}
