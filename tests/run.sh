@@ -18,6 +18,15 @@ echo "EXAMPLE_ROBOT_DATA=$EXAMPLE_ROBOT_DATA"
 echo "== cargo test (release) =="
 cargo test --workspace --release --no-fail-fast
 
+echo "== MuJoCo backend (feature mujoco): clippy, MJCF model test, emitted tick in MuJoCo =="
+# libmujoco.so.3.17.0 from the venv's mujoco==3.17.0 wheel (docs/mujoco.md);
+# in a subshell, so the link variables stay out of the other stages.
+(
+    eval "$(bash tests/mujoco/env.sh)"
+    cargo clippy -p tauforge-sim -p tauforge-cli --features mujoco --all-targets --release -- -D warnings
+    cargo test -p tauforge-sim --features mujoco --release --lib mujoco::
+)
+
 echo "== emitted crates: equivalence tests =="
 bash tests/emitted.sh
 

@@ -189,6 +189,9 @@ enum Command {
         /// Squat amplitude (m).
         #[arg(long, default_value_t = tauforge_sim::squat::SQUAT_AMPLITUDE)]
         amplitude: f64,
+        /// Simulator of the push scenarios: internal, or mujoco (needs the `mujoco` feature; docs/mujoco.md).
+        #[arg(long, default_value = "internal")]
+        sim: String,
         /// contact-switch: print the CoM error and each foot's load, CoP and slide every 20th control tick to stderr.
         #[arg(long)]
         trace: bool,
@@ -228,6 +231,7 @@ where
             frequency,
             amplitude,
             trace,
+            sim,
         } => simulate::run(
             &config,
             &simulate::SimulateArgs {
@@ -243,6 +247,7 @@ where
                 frequency,
                 amplitude,
                 trace,
+                sim,
             },
         ),
         Command::ExportMjcf { input, out } => export_mjcf::run(&input, &out),

@@ -44,6 +44,8 @@ pub struct SimulateArgs {
     /// Contact switch: print the CoM error and the feet's loads every 20th
     /// control tick to stderr ([`tauforge_sim::contact_switch::ContactSwitch::trace`]).
     pub trace: bool,
+    /// The simulator of the push scenarios: `internal` or `mujoco`.
+    pub sim: String,
 }
 
 /// The tracking scenarios (not pushes): `squat`, `pose-change`,
@@ -156,6 +158,13 @@ pub fn run(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Er
         .into());
     }
     if TRACKING.contains(&a.scenario.as_str()) {
+        if a.sim != "internal" {
+            return Err(format!(
+                "--sim {}: the {} scenario runs on the internal simulator only",
+                a.sim, a.scenario
+            )
+            .into());
+        }
         return run_tracking(config, a);
     }
     let s = scenario(&a.scenario).ok_or_else(|| {
@@ -182,6 +191,11 @@ pub fn run(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Er
     };
     let pol = policy(&model, &c, law, &entry.pose).map_err(|e| format!("--controller {}: {e}", a.controller))?;
     let feet = feet_of(&c, entry.set)?;
+    match a.sim.as_str() {
+        "internal" => {}
+        "mujoco" => return run_mujoco(&cfg, &model, &c, entry, pol, feet, s, a),
+        o => return Err(format!("--sim {o}: internal or mujoco").into()),
+    }
     let opts = sim_options(a);
     let bench = Bench::new(&model, &entry.q0, feet.clone(), opts, pol)?;
     let force = a.force.unwrap_or(s.force);
@@ -254,6 +268,109 @@ pub fn run(config: &Path, a: &SimulateArgs) -> Result<(), Box<dyn std::error::Er
         }
     }
     Ok(())
+}
+
+/// A push scenario on MuJoCo (feature `mujoco`): the same policy, the
+/// config's control period with a zero-order hold, MuJoCo's 0.5 ms step on
+/// the exported MJCF, the physical fall criteria (docs/mujoco.md).
+#[cfg(feature = "mujoco")]
+fn run_mujoco(
+    cfg: &Config,
+    model: &tauforge::model::Model,
+    c: &Controller,
+    entry: &tauforge::control::schedule::ScheduleEntry,
+    pol: tauforge_sim::controllers::SimPolicy<'_>,
+    feet: Vec<tauforge_sim::integrator::Foot>,
+    s: &tauforge_sim::scenario::Scenario,
+    a: &SimulateArgs,
+) -> Result<(), Box<dyn std::error::Error>> {
+    use tauforge_sim::mjcf::{contacts_of, urdf_joint_dynamics, MjcfOptions};
+    use tauforge_sim::mujoco::push::MjBench;
+    if a.delay || a.noise.is_some() {
+        return Err("--sim mujoco: --delay and --noise are not supported on MuJoCo yet".into());
+    }
+    let contacts = contacts_of(cfg, model)?;
+    let o = MjcfOptions {
+        timestep: a.dt,
+        dynamics: urdf_joint_dynamics(&cfg.urdf)?,
+        ..MjcfOptions::default()
+    };
+    let control_dt = c.resolved.options.dt.unwrap_or(1e-3);
+    let bench = MjBench::new(model, &entry.q0, feet.clone(), &contacts, &o, control_dt, pol)?;
+    if let Some((t, r)) = &bench.settle_fall {
+        return Err(format!("MuJoCo: fell while settling at {t:.3} s ({r})").into());
+    }
+    let force = a.force.unwrap_or(s.force);
+    let r = bench.run(s, force)?;
+    let cp = capture_bound(model, &entry.q0, &feet, s.direction);
+    let max = if a.max {
+        Some(bench.max_rejected_force(s, 1.0)?)
+    } else {
+        None
+    };
+    let rtf = r.sim_time / (r.wall_time + bench.settle_wall).max(1e-12);
+    if a.json {
+        let mut v = json!({
+            "sim": "mujoco", "scenario": s, "controller": a.controller, "pose": entry.pose, "force": force,
+            "impulse": force * s.duration, "report": r, "real_time_factor": rtf, "capture_bound": cp,
+            "dt": a.dt, "control_dt": control_dt, "mu": o.mu,
+        });
+        if let Some((f, runs)) = max {
+            v["max_rejected"] = json!({ "force": f, "impulse": f * s.duration, "fraction_of_jcp": f * s.duration / cp.impulse, "runs": runs });
+        }
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!(
+            "MuJoCo 3.17.0: scenario {} ({:.0} N × {:.2} s = {:.1} N·s at {}), controller {}, pose {}",
+            s.name,
+            force,
+            s.duration,
+            force * s.duration,
+            s.frame(model).map(|f| model.frames[f].name.as_str()).unwrap_or("?"),
+            a.controller,
+            entry.pose
+        );
+        println!("outcome: {:?}", r.outcome);
+        println!(
+            "peak CoM error: {:.2} mm, final {:.2} mm",
+            r.peak_com_error * 1e3,
+            r.final_com_error * 1e3
+        );
+        println!(
+            "simulated {:.2} s in {:.2} s wall: {:.1}× real time",
+            r.sim_time,
+            r.wall_time + bench.settle_wall,
+            rtf
+        );
+        println!(
+            "capture-point bound: J_cp = m·ω·d = {:.1} kg · {:.2} /s · {:.3} m = {:.1} N·s",
+            cp.mass, cp.omega, cp.d, cp.impulse
+        );
+        if let Some((f, runs)) = max {
+            println!(
+                "largest rejected: {:.0} N → {:.1} N·s = {:.2} J_cp ({runs} runs)",
+                f,
+                f * s.duration,
+                f * s.duration / cp.impulse
+            );
+        }
+    }
+    Ok(())
+}
+
+/// Without the `mujoco` feature: an error saying how to build with it.
+#[cfg(not(feature = "mujoco"))]
+fn run_mujoco(
+    _: &Config,
+    _: &tauforge::model::Model,
+    _: &Controller,
+    _: &tauforge::control::schedule::ScheduleEntry,
+    _: tauforge_sim::controllers::SimPolicy<'_>,
+    _: Vec<tauforge_sim::integrator::Foot>,
+    _: &tauforge_sim::scenario::Scenario,
+    _: &SimulateArgs,
+) -> Result<(), Box<dyn std::error::Error>> {
+    Err("--sim mujoco: this tauforge was built without MuJoCo; build it with `eval \"$(bash tests/mujoco/env.sh)\" && cargo build --release -p tauforge-cli --features mujoco` (docs/mujoco.md)".into())
 }
 
 #[cfg(test)]

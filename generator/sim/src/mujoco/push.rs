@@ -220,15 +220,72 @@ impl<'m> MjBench<'m> {
     }
 }
 
+impl MjBench<'_> {
+    /// The largest force (N) at the scenario's duration whose push is
+    /// recovered, by the in-house benchmark's bisection
+    /// ([`crate::scenario::Bench::max_rejected_force`]): doubling from the
+    /// scenario's force until a push is not recovered, then halving the
+    /// bracket to `tol` N. Returns (force, number of runs).
+    pub fn max_rejected_force(&self, s: &Scenario, tol: f64) -> Result<(f64, usize), String> {
+        let mut runs = 0;
+        let mut ok = |f: f64| -> Result<bool, String> {
+            runs += 1;
+            Ok(self.run(s, f)?.outcome == Outcome::Recovered)
+        };
+        let (mut lo, mut hi) = (0.0, s.force);
+        while ok(hi)? {
+            lo = hi;
+            hi *= 2.0;
+            if hi > 1e5 {
+                return Ok((lo, runs));
+            }
+        }
+        while hi - lo > tol {
+            let mid = 0.5 * (lo + hi);
+            if ok(mid)? {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        Ok((lo, runs))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::mjcf::contacts_of;
     use crate::scenario::{feet_of, scenario};
 
-    /// humanoid38's full LQR in MuJoCo, settled at the first table pose.
+    /// humanoid38's config re-designed as `kind = "lqr-momentum"` with that
+    /// kind's default weights and no reduced controllers (as
+    /// `tauforge simulate --controller lqr-momentum` does).
+    fn momentum_setup() -> &'static (Model, tauforge::config::Controller) {
+        static S: std::sync::OnceLock<(Model, tauforge::config::Controller)> = std::sync::OnceLock::new();
+        S.get_or_init(|| {
+            let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/humanoid38.toml");
+            let mut cfg = tauforge::config::Config::from_toml_file(std::path::Path::new(path)).expect("config");
+            let model = cfg.load_model().expect("model");
+            let spec = cfg.controller.as_mut().expect("[controller]");
+            spec.kind = tauforge::config::tables::ControllerKind::LqrMomentum;
+            spec.q_pos = None;
+            spec.q_vel = None;
+            cfg.reduced.clear();
+            let c = cfg.design_controller(&model).expect("design").expect("controller");
+            (model, c)
+        })
+    }
+
+    /// humanoid38's controller `name` in MuJoCo (`lqr-momentum`: the
+    /// re-designed table's law), settled at the first table pose.
     fn humanoid_bench(name: &str) -> MjBench<'static> {
-        let (model, c) = crate::scenario::tests::setup();
+        let (model, c) = if name == "lqr-momentum" {
+            momentum_setup()
+        } else {
+            crate::scenario::tests::setup()
+        };
+        let name = if name == "lqr-momentum" { "lqr" } else { name };
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/humanoid38.toml");
         let cfg = tauforge::config::Config::from_toml_file(std::path::Path::new(path)).expect("config");
         let contacts = contacts_of(&cfg, model).expect("contacts");
@@ -243,8 +300,8 @@ mod tests {
     /// MuJoCo at the config's 1 kHz, ZOH, 0.5 ms physics: humanoid38's full
     /// LQR settles without a fall, stands 3.1 s unpushed (recovered: CoM
     /// within 1 cm of q₀'s), and recovers 100 N × 0.1 s on the back of the
-    /// torso. A 300 N × 0.1 s push (30 N·s, beyond the ≈ 24 N·s
-    /// capture-point bound) is not recovered, so the criteria can fail.
+    /// torso. A 300 N × 0.1 s push falls (the stance sole slides 1 cm), so
+    /// the criteria can fail.
     #[test]
     fn mujoco_full_lqr_stands_and_recovers_a_100n_back_push() {
         let b = humanoid_bench("lqr");
@@ -268,6 +325,40 @@ mod tests {
         let big = b.run(s, 300.0).expect("run");
         println!("300 N back: {:?}", big.outcome);
         assert!(matches!(big.outcome, Outcome::Fall { .. }), "{:?}", big.outcome);
+    }
+
+    /// Mason, Righetti & Schaal 2014 (full-humanoid simulation, Fig. 5):
+    /// the full-dynamics LQR and the LQR-momentum recover 150 N × 0.1 s on
+    /// the torso from the front and from the back; the PD from the LQR
+    /// diagonal does not (from the back). One fixed-force run each, in
+    /// MuJoCo. Not reproduced on humanoid38 (docs/mujoco.md): the front
+    /// push (15 N·s) is above the robot's capture-point bound from the
+    /// front (J_cp = 14.1 N·s: the CoM stands 6.3 cm in front of the heel
+    /// edge), so the test is ignored until a controller beats that bound.
+    #[test]
+    #[ignore = "Mason 2014's 150 N front push is not reproduced on humanoid38 (docs/mujoco.md)"]
+    fn mujoco_mason2014_full_lqr_and_momentum_recover_150n_front_and_back() {
+        let mut failed = Vec::new();
+        for ctrl in ["lqr", "lqr-momentum", "pd"] {
+            let b = humanoid_bench(ctrl);
+            for name in ["push-front", "push-back-150"] {
+                if ctrl == "pd" && name == "push-front" {
+                    continue;
+                }
+                let s = scenario(name).expect("scenario");
+                let r = b.run(s, 150.0).expect("run");
+                let ok = r.outcome == Outcome::Recovered;
+                println!(
+                    "{ctrl} {name} 150 N: {:?} (peak CoM error {:.1} mm)",
+                    r.outcome,
+                    r.peak_com_error * 1e3
+                );
+                if ok == (ctrl == "pd") {
+                    failed.push(format!("{ctrl} {name}: {:?}", r.outcome));
+                }
+            }
+        }
+        assert!(failed.is_empty(), "Mason 2014 claim not reproduced: {failed:?}");
     }
 
     #[test]
