@@ -327,38 +327,43 @@ mod tests {
         assert!(matches!(big.outcome, Outcome::Fall { .. }), "{:?}", big.outcome);
     }
 
-    /// Mason, Righetti & Schaal 2014 (full-humanoid simulation, Fig. 5):
-    /// the full-dynamics LQR and the LQR-momentum recover 150 N × 0.1 s on
-    /// the torso from the front and from the back; the PD from the LQR
-    /// diagonal does not (from the back). One fixed-force run each, in
-    /// MuJoCo. Not reproduced on humanoid38 (docs/mujoco.md): the front
-    /// push (15 N·s) is above the robot's capture-point bound from the
-    /// front (J_cp = 14.1 N·s: the CoM stands 6.3 cm in front of the heel
-    /// edge), so the test is ignored until a controller beats that bound.
+    /// Runs humanoid38's `ctrl` in MuJoCo against scenario `name` at
+    /// 150 N × 0.1 s; returns whether it recovered, printing the outcome.
+    fn mason_run(ctrl: &str, name: &str) -> bool {
+        let b = humanoid_bench(ctrl);
+        let r = b.run(scenario(name).expect("scenario"), 150.0).expect("run");
+        println!(
+            "{ctrl} {name} 150 N: {:?} (peak CoM error {:.1} mm)",
+            r.outcome,
+            r.peak_com_error * 1e3
+        );
+        r.outcome == Outcome::Recovered
+    }
+
+    /// Mason, Righetti & Schaal 2014 (full-humanoid simulation, Fig. 5),
+    /// from the back: the full-dynamics LQR and the LQR-momentum recover
+    /// 150 N × 0.1 s on the torso; the PD from the LQR diagonal does not.
+    /// One fixed-force run each, in MuJoCo.
+    #[test]
+    fn mujoco_mason2014_150n_back_recovered_by_lqr_and_momentum_not_by_pd() {
+        let lqr = mason_run("lqr", "push-back-150");
+        let momentum = mason_run("lqr-momentum", "push-back-150");
+        let pd = mason_run("pd", "push-back-150");
+        assert!(lqr && momentum && !pd, "lqr {lqr}, lqr-momentum {momentum}, pd {pd}");
+    }
+
+    /// The same claim from the front. Not reproduced on humanoid38
+    /// (docs/mujoco.md): 150 N × 0.1 s = 15 N·s is above the robot's
+    /// capture-point bound for a push from the front (J_cp = 14.1 N·s: the
+    /// CoM stands 6.3 cm in front of the heel edge); both controllers fall
+    /// (the toes lift 1 cm), so the test is ignored until a controller
+    /// beats the ankle-strategy bound.
     #[test]
     #[ignore = "Mason 2014's 150 N front push is not reproduced on humanoid38 (docs/mujoco.md)"]
-    fn mujoco_mason2014_full_lqr_and_momentum_recover_150n_front_and_back() {
-        let mut failed = Vec::new();
-        for ctrl in ["lqr", "lqr-momentum", "pd"] {
-            let b = humanoid_bench(ctrl);
-            for name in ["push-front", "push-back-150"] {
-                if ctrl == "pd" && name == "push-front" {
-                    continue;
-                }
-                let s = scenario(name).expect("scenario");
-                let r = b.run(s, 150.0).expect("run");
-                let ok = r.outcome == Outcome::Recovered;
-                println!(
-                    "{ctrl} {name} 150 N: {:?} (peak CoM error {:.1} mm)",
-                    r.outcome,
-                    r.peak_com_error * 1e3
-                );
-                if ok == (ctrl == "pd") {
-                    failed.push(format!("{ctrl} {name}: {:?}", r.outcome));
-                }
-            }
-        }
-        assert!(failed.is_empty(), "Mason 2014 claim not reproduced: {failed:?}");
+    fn mujoco_mason2014_150n_front_recovered_by_lqr_and_momentum() {
+        let lqr = mason_run("lqr", "push-front");
+        let momentum = mason_run("lqr-momentum", "push-front");
+        assert!(lqr && momentum, "lqr {lqr}, lqr-momentum {momentum}");
     }
 
     #[test]
