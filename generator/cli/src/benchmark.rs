@@ -84,7 +84,13 @@ impl Plan {
 }
 
 /// Runs `benchmark`.
-pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::error::Error>> {
+pub fn run(config: &Path, out: &Path, quick: bool, sim: &str) -> Result<(), Box<dyn std::error::Error>> {
+    match sim {
+        "internal" => {}
+        "mujoco" if cfg!(feature = "mujoco") => {}
+        "mujoco" => return Err("--sim mujoco: this tauforge was built without MuJoCo; build it with `eval \"$(bash tests/mujoco/env.sh)\" && cargo build --release -p tauforge-cli --features mujoco` (docs/mujoco.md)".into()),
+        o => return Err(format!("--sim {o}: internal or mujoco").into()),
+    }
     let cfg = Config::from_toml_file(config)?;
     let model = cfg.load_model()?;
     let c = design(&cfg, &model, false, config)?;
@@ -94,7 +100,8 @@ pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::er
     let ctrls = controllers(&model, &c, &cm, &entry.pose)?;
     let plan = Plan::new(quick);
     let n_squat = plan.amps.len() * plan.freqs.len() * plan.variants.len();
-    let total = ctrls.len() * plan.scen.len() + n_squat + 1 + if quick { 0 } else { 3 };
+    let on_mujoco = sim == "mujoco";
+    let total = ctrls.len() * plan.scen.len() * if on_mujoco { 2 } else { 1 } + n_squat + 1 + if quick { 0 } else { 3 };
     let pb = ProgressBar::new(total as u64);
     pb.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} {msg}").map_err(|e| e.to_string())?);
     let opts = SimOptions::default();
@@ -104,6 +111,13 @@ pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::er
         pb.set_message(format!("{} {}: {:.1} N·s", r.scenario, r.controller, r.max_impulse));
         pb.inc(1);
     })?;
+
+    // The same table on MuJoCo (docs/mujoco.md).
+    let mj_rows = if on_mujoco {
+        Some(mujoco_table(&cfg, &model, &c, entry, &feet, &ctrls, &plan, &pb)?)
+    } else {
+        None
+    };
 
     // Real-time factor: 5 s of standing under the full LQR, one core.
     pb.set_message("real-time factor");
@@ -129,6 +143,12 @@ pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::er
         "Push recovery on {} (pose {}, dt {} s, contact k = {:.0e} N/m, d = {:.0e} N·s/m, μ = {} per corner); largest rejected impulse by bisection on the force at 0.1 s ({} N resolution).\n\n{}",
         model.name, entry.pose, opts.dt, opts.contact.k, opts.contact.d, opts.contact.mu, plan.tol, markdown(&rows)
     );
+    if let Some(mj) = &mj_rows {
+        md.push_str(&format!(
+            "\nThe same pushes in MuJoCo 3.17.0 (the exported MJCF, 0.5 ms step, 1 kHz zero-order hold, μ = 0.8, MuJoCo's default contact softness; fall = a sole corner lifting or sliding > 1 cm, tilt > 30°, base drop > 10 cm; docs/mujoco.md), side by side with the table above:\n\n{}",
+            side_by_side(&rows, mj)
+        ));
+    }
     md.push_str(&format!(
         "\nReal-time factor: {RTF_SECONDS} s of standing under the full LQR simulated in {rtf_wall:.2} s wall = {rtf:.1}× real time (one core, dt {} s, 1 kHz control).\n",
         opts.dt
@@ -147,7 +167,7 @@ pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::er
 
     std::fs::write(out.join("results.md"), &md).map_err(|e| format!("{}: {e}", out.display()))?;
     let js = json!({
-        "robot": model.name, "pose": entry.pose, "push": rows,
+        "robot": model.name, "pose": entry.pose, "push": rows, "push_mujoco": mj_rows,
         "real_time_factor": { "simulated_s": RTF_SECONDS, "wall_s": rtf_wall, "factor": rtf },
         "squat": squats.iter().map(|(a, f, g, r)| json!({ "amplitude": a, "frequency": f, "controller": g.name(),
             "report": r.as_ref().ok(), "error": r.as_ref().err() })).collect::<Vec<_>>(),
@@ -158,6 +178,70 @@ pub fn run(config: &Path, out: &Path, quick: bool) -> Result<(), Box<dyn std::er
         .map_err(|e| format!("{}: {e}", out.display()))?;
     print!("{md}");
     Ok(())
+}
+
+/// The push table on MuJoCo (feature `mujoco`).
+#[cfg(feature = "mujoco")]
+fn mujoco_table<'m>(
+    cfg: &Config,
+    model: &'m Model,
+    c: &Controller,
+    entry: &ScheduleEntry,
+    feet: &[Foot],
+    ctrls: &[(String, SimPolicy<'m>)],
+    plan: &Plan,
+    pb: &ProgressBar,
+) -> Result<Vec<Row>, Box<dyn std::error::Error>> {
+    use tauforge_sim::mjcf::{contacts_of, urdf_joint_dynamics, MjcfOptions};
+    let contacts = contacts_of(cfg, model)?;
+    let o = MjcfOptions {
+        dynamics: urdf_joint_dynamics(&cfg.urdf)?,
+        ..MjcfOptions::default()
+    };
+    let control_dt = c.resolved.options.dt.unwrap_or(1e-3);
+    Ok(tauforge_sim::mujoco::table::run(
+        model,
+        &entry.q0,
+        feet,
+        &contacts,
+        &o,
+        control_dt,
+        ctrls,
+        &plan.scen,
+        plan.tol,
+        |r| {
+            pb.set_message(format!(
+                "MuJoCo {} {}: {:.1} N·s",
+                r.scenario, r.controller, r.max_impulse
+            ));
+            pb.inc(1);
+        },
+    )?)
+}
+
+#[cfg(feature = "mujoco")]
+fn side_by_side(internal: &[Row], mujoco: &[Row]) -> String {
+    tauforge_sim::mujoco::table::side_by_side(internal, mujoco)
+}
+
+#[cfg(not(feature = "mujoco"))]
+fn side_by_side(_: &[Row], _: &[Row]) -> String {
+    String::new()
+}
+
+/// Without the `mujoco` feature `run` stops before this.
+#[cfg(not(feature = "mujoco"))]
+fn mujoco_table<'m>(
+    _: &Config,
+    _: &'m Model,
+    _: &Controller,
+    _: &ScheduleEntry,
+    _: &[Foot],
+    _: &[(String, SimPolicy<'m>)],
+    _: &Plan,
+    _: &ProgressBar,
+) -> Result<Vec<Row>, Box<dyn std::error::Error>> {
+    Err("built without the mujoco feature".into())
 }
 
 /// Every controller of the config at `pose`, the LQR-momentum one after

@@ -3,7 +3,7 @@
 //! - `tauforge inspect URDF [--fixed-base] [--couple-mimic] [--lenient] [--json]`
 //! - `tauforge generate INPUT --out DIR [--fixed-base] [--lenient] [--scalar f32|f64] [--frames A,B] [--name NAME]`
 //! - `tauforge simulate CONFIG --scenario NAME [--controller NAME] [--frequency F] [--amplitude A] [--json]`
-//! - `tauforge benchmark CONFIG [--out DIR] [--quick]`
+//! - `tauforge benchmark CONFIG [--out DIR] [--quick] [--sim internal|mujoco]`
 //! - `tauforge export-mjcf INPUT --out robot.xml`
 //! - `tauforge eval URDF [--fixed-base] [--couple-mimic] [--lenient] --input SAMPLES.json [--frames A,B]`
 //! - `tauforge identify CAD.urdf --log LOG.json --out IDENTIFIED.urdf [--report report.md] [--max-cond 1e3] [--symmetric] [--half-window 3] [--no-calibrate] [--imu-frame imu]`
@@ -150,6 +150,9 @@ enum Command {
         /// push-back only, 10 N resolution.
         #[arg(long)]
         quick: bool,
+        /// Also run the push table in MuJoCo and write both side by side (`mujoco`; needs the `mujoco` feature).
+        #[arg(long, default_value = "internal")]
+        sim: String,
     },
     /// Push the robot in the nonlinear simulator under a designed controller.
     Simulate {
@@ -216,7 +219,12 @@ where
     })?;
     match cli.command {
         Command::Inspect { robot, json } => inspect::run(&robot, json),
-        Command::Benchmark { config, out, quick } => benchmark::run(&config, &out, quick),
+        Command::Benchmark {
+            config,
+            out,
+            quick,
+            sim,
+        } => benchmark::run(&config, &out, quick, &sim),
         Command::Simulate {
             config,
             scenario,

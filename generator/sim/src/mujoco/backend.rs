@@ -258,7 +258,7 @@ impl<'m> MjSim<'m> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::mjcf::{contacts_of, state, urdf_joint_dynamics};
     use rand::{Rng, SeedableRng};

@@ -366,6 +366,56 @@ mod tests {
         assert!(lqr && momentum, "lqr {lqr}, lqr-momentum {momentum}");
     }
 
+    /// Yamane 2012: the 2- and 5-DoF reduced controllers recover a 200 N ×
+    /// 0.1 s push on the back of the torso (push-back's own force). One
+    /// fixed-force run each, in MuJoCo. (In the in-house simulator both
+    /// fall on its CoP-edge rule, docs/results.md.)
+    #[test]
+    fn mujoco_yamane2012_200n_back_recovered_by_k2_and_k5() {
+        let s = scenario("push-back").expect("push-back");
+        assert_eq!(s.force, 200.0);
+        let mut out = Vec::new();
+        for ctrl in ["k2", "k5"] {
+            let b = humanoid_bench(ctrl);
+            let r = b.run(s, s.force).expect("run");
+            println!(
+                "{ctrl} push-back 200 N: {:?} (peak CoM error {:.1} mm)",
+                r.outcome,
+                r.peak_com_error * 1e3
+            );
+            out.push((ctrl, r.outcome));
+        }
+        assert!(out.iter().all(|(_, o)| *o == Outcome::Recovered), "{out:?}");
+    }
+
+    /// talos_reduced (example-robot-data) with its example config: the
+    /// full-LQR tick in MuJoCo settles, stands unpushed and recovers
+    /// 150 N × 0.1 s on the back of the torso; 300 N falls.
+    #[test]
+    fn mujoco_talos_reduced_full_lqr_stands_and_recovers_150n_back() {
+        let Some((cfg, model, contacts, o)) = crate::mujoco::backend::tests::example("talos_reduced") else {
+            return;
+        };
+        let c = cfg.design_controller(&model).expect("design").expect("controller");
+        let e = &c.schedule.entries[0];
+        let feet = feet_of(&c, e.set).expect("feet");
+        let pol = crate::controllers::policy(&model, &c, "lqr", &e.pose).expect("policy");
+        let dt = c.resolved.options.dt.unwrap_or(1e-3);
+        let b = MjBench::new(&model, &e.q0, feet, &contacts, &o, dt, pol).expect("MuJoCo bench");
+        assert_eq!(b.settle_fall, None);
+        let s = scenario("push-back-150").expect("scenario");
+        let stand = b.run(s, 0.0).expect("run");
+        let push = b.run(s, 150.0).expect("run");
+        let big = b.run(s, 300.0).expect("run");
+        println!(
+            "talos_reduced: unpushed {:?}, 150 N back {:?}, 300 N back {:?}",
+            stand.outcome, push.outcome, big.outcome
+        );
+        assert_eq!(stand.outcome, Outcome::Recovered);
+        assert_eq!(push.outcome, Outcome::Recovered);
+        assert!(matches!(big.outcome, Outcome::Fall { .. }), "{:?}", big.outcome);
+    }
+
     #[test]
     #[ignore = "exploration: cargo test --features mujoco -- --ignored mujoco_push_sweep --nocapture"]
     fn mujoco_push_sweep() {
