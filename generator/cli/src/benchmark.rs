@@ -206,6 +206,7 @@ fn mujoco_table<'m>(
         &contacts,
         &o,
         control_dt,
+        Default::default(),
         ctrls,
         &plan.scen,
         plan.tol,

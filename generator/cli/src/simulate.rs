@@ -285,10 +285,12 @@ fn run_mujoco(
     a: &SimulateArgs,
 ) -> Result<(), Box<dyn std::error::Error>> {
     use tauforge_sim::mjcf::{contacts_of, urdf_joint_dynamics, MjcfOptions};
-    use tauforge_sim::mujoco::push::MjBench;
-    if a.delay || a.noise.is_some() {
-        return Err("--sim mujoco: --delay and --noise are not supported on MuJoCo yet".into());
-    }
+    use tauforge_sim::mujoco::{backend::Sensing, push::MjBench};
+    let opts = sim_options(a);
+    let sensing = Sensing {
+        delay: opts.delay,
+        noise: opts.noise,
+    };
     let contacts = contacts_of(cfg, model)?;
     let o = MjcfOptions {
         timestep: a.dt,
@@ -296,7 +298,7 @@ fn run_mujoco(
         ..MjcfOptions::default()
     };
     let control_dt = c.resolved.options.dt.unwrap_or(1e-3);
-    let bench = MjBench::new(model, &entry.q0, feet.clone(), &contacts, &o, control_dt, pol)?;
+    let bench = MjBench::new(model, &entry.q0, feet.clone(), &contacts, &o, control_dt, sensing, pol)?;
     if let Some((t, r)) = &bench.settle_fall {
         return Err(format!("MuJoCo: fell while settling at {t:.3} s ({r})").into());
     }

@@ -6,11 +6,14 @@
 //! MuJoCo's (qpos, qvel) ([`crate::mjcf::state`]), the policy's torque is
 //! written to `ctrl` (one motor per joint, gear 1, clamped by MuJoCo to the
 //! effort limits) and held for `control_dt / timestep` MuJoCo steps
-//! (`mj_step`, the MJCF's integrator and contact model). Pushes are
+//! (`mj_step`, the MJCF's integrator and contact model). As in the
+//! in-house simulator, [`Sensing`] optionally adds seeded Gaussian noise to
+//! the measured joint positions and velocities and applies each tick's
+//! torque one tick late. Pushes are
 //! `xfrc_applied` on the pushed link's body: the world force at its CoM
 //! plus the moment (p − c) × f of the force applied at the point p.
 
-use crate::integrator::{Policy, Push};
+use crate::integrator::{Noise, Policy, Push};
 use crate::mjcf::state::{q_from_qpos, qpos_from_q, qvel_from_v, v_from_qvel};
 use crate::mjcf::{self, MjcfContact, MjcfOptions};
 use mujoco_rs::prelude::{MjData, MjModel, MjtObjBase};
@@ -19,6 +22,38 @@ use tauforge::engine::kinematics::{forward_kinematics, frame_placement};
 use tauforge::engine::spatial::Se3;
 use tauforge::engine::Data;
 use tauforge::model::{JointKind, Model};
+use tauforge::rng::SplitMix64;
+
+/// What the controller sees: as [`crate::integrator::SimOptions`]'s
+/// `delay` and `noise`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Sensing {
+    /// Apply each tick's torque one tick late.
+    pub delay: bool,
+    /// Seeded Gaussian noise on the joint positions (q[7..]) and on all of
+    /// v (engine convention).
+    pub noise: Option<Noise>,
+}
+
+/// The noise source: SplitMix64 seeded by the noise seed as the state,
+/// Box–Muller pairs with the second kept for the next call (the in-house
+/// simulator's generator, so a seed means the same draws in both).
+#[derive(Clone, Debug)]
+struct Rng {
+    bits: SplitMix64,
+    spare: Option<f64>,
+}
+
+impl Rng {
+    fn normal(&mut self) -> f64 {
+        if let Some(x) = self.spare.take() {
+            return x;
+        }
+        let (c, s) = self.bits.normal_pair();
+        self.spare = Some(s);
+        c
+    }
+}
 
 /// A MuJoCo simulation of an engine model.
 pub struct MjSim<'m> {
@@ -40,6 +75,10 @@ pub struct MjSim<'m> {
     /// Per push: the MuJoCo body id of its frame's body.
     push_bodies: Vec<usize>,
     engine: Data<f64>,
+    /// Noise and delay of the measurement and the torque.
+    pub sensing: Sensing,
+    pending: Vec<f64>,
+    rng: Rng,
 }
 
 impl Clone for MjSim<'_> {
@@ -55,6 +94,9 @@ impl Clone for MjSim<'_> {
             pushes: self.pushes.clone(),
             push_bodies: self.push_bodies.clone(),
             engine: self.engine.clone(),
+            sensing: self.sensing,
+            pending: self.pending.clone(),
+            rng: self.rng.clone(),
         }
     }
 }
@@ -130,9 +172,24 @@ impl<'m> MjSim<'m> {
             pushes: Vec::new(),
             push_bodies: Vec::new(),
             engine: Data::new(model),
+            sensing: Sensing::default(),
+            pending: vec![0.0; nu],
+            rng: Rng {
+                bits: SplitMix64::from_state(0),
+                spare: None,
+            },
         };
         s.set_state(q, v);
         Ok(s)
+    }
+
+    /// Sets the noise and delay (the noise generator restarts at its seed).
+    pub fn set_sensing(&mut self, sensing: Sensing) {
+        self.sensing = sensing;
+        self.rng = Rng {
+            bits: SplitMix64::from_state(sensing.noise.map_or(0, |n| n.seed)),
+            spare: None,
+        };
     }
 
     /// Sets the state (engine convention) and runs `mj_forward`.
@@ -235,14 +292,29 @@ impl<'m> MjSim<'m> {
         self.data.xfrc_applied_mut().copy_from_slice(&xfrc);
     }
 
-    /// One control tick: the policy on the current state, its torque held
-    /// for [`MjSim::substeps`] MuJoCo steps.
+    /// One control tick: the policy on the measured state (with
+    /// [`Sensing`]'s noise), its torque (or, with the delay, the previous
+    /// tick's) held for [`MjSim::substeps`] MuJoCo steps.
     pub fn tick(&mut self, policy: &mut dyn Policy) -> Result<(), String> {
-        let (q, v) = self.state();
-        policy.tau(&q, &v, &mut self.tau)?;
-        if !self.tau.iter().all(|x| x.is_finite()) {
+        let (mut q, mut v) = self.state();
+        if let Some(n) = self.sensing.noise {
+            for x in q.iter_mut().skip(7) {
+                *x += n.q * self.rng.normal();
+            }
+            for x in v.iter_mut() {
+                *x += n.v * self.rng.normal();
+            }
+        }
+        let mut out = vec![0.0; self.tau.len()];
+        policy.tau(&q, &v, &mut out)?;
+        if !out.iter().all(|x| x.is_finite()) {
             return Err(format!("t = {:.4} s: non-finite torque", self.t));
         }
+        self.tau = if self.sensing.delay {
+            core::mem::replace(&mut self.pending, out)
+        } else {
+            out
+        };
         self.data.ctrl_mut().copy_from_slice(&self.tau);
         for _ in 0..self.substeps {
             self.apply_pushes();

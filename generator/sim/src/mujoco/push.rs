@@ -14,7 +14,7 @@
 //! The robot starts at q₀ at rest and settles [`SETTLE`] under the
 //! controller before the push, like the in-house benchmark.
 
-use super::backend::MjSim;
+use super::backend::{MjSim, Sensing};
 use crate::controllers::SimPolicy;
 use crate::integrator::{Foot, Push};
 use crate::mjcf::{MjcfContact, MjcfOptions};
@@ -76,7 +76,7 @@ pub struct MjBench<'m> {
 impl<'m> MjBench<'m> {
     /// MuJoCo at q₀ at rest on the MJCF of `model` with `contacts` and
     /// options `o`, the policy ticking every `control_dt`, settled for
-    /// [`SETTLE`].
+    /// [`SETTLE`], seeing the state through `sensing` (noise, delay).
     pub fn new(
         model: &'m Model,
         q0: &[f64],
@@ -84,13 +84,15 @@ impl<'m> MjBench<'m> {
         contacts: &[MjcfContact],
         o: &MjcfOptions,
         control_dt: f64,
+        sensing: Sensing,
         policy: SimPolicy<'m>,
     ) -> Result<Self, String> {
         let t0 = std::time::Instant::now();
         let mut data = Data::<f64>::new(model);
         let com_nominal = center_of_mass(model, &mut data, q0);
         let corners0 = corners_at(model, &mut data, &feet, q0);
-        let sim = MjSim::new(model, contacts, o, control_dt, q0, &vec![0.0; model.nv])?;
+        let mut sim = MjSim::new(model, contacts, o, control_dt, q0, &vec![0.0; model.nv])?;
+        sim.set_sensing(sensing);
         let mut b = MjBench {
             sim,
             policy,
@@ -293,7 +295,17 @@ mod tests {
         let feet = feet_of(c, e.set).expect("feet");
         let pol = crate::controllers::policy(model, c, name, &e.pose).expect("policy");
         let dt = c.resolved.options.dt.unwrap_or(1e-3);
-        MjBench::new(model, &e.q0, feet, &contacts, &MjcfOptions::default(), dt, pol).expect("MuJoCo bench")
+        MjBench::new(
+            model,
+            &e.q0,
+            feet,
+            &contacts,
+            &MjcfOptions::default(),
+            dt,
+            Sensing::default(),
+            pol,
+        )
+        .expect("MuJoCo bench")
     }
 
     /// The emitted tick (the engine-side law, the runtime's `step`) in
@@ -401,7 +413,7 @@ mod tests {
         let feet = feet_of(&c, e.set).expect("feet");
         let pol = crate::controllers::policy(&model, &c, "lqr", &e.pose).expect("policy");
         let dt = c.resolved.options.dt.unwrap_or(1e-3);
-        let b = MjBench::new(&model, &e.q0, feet, &contacts, &o, dt, pol).expect("MuJoCo bench");
+        let b = MjBench::new(&model, &e.q0, feet, &contacts, &o, dt, Sensing::default(), pol).expect("MuJoCo bench");
         assert_eq!(b.settle_fall, None);
         let s = scenario("push-back-150").expect("scenario");
         let stand = b.run(s, 0.0).expect("run");
@@ -414,6 +426,52 @@ mod tests {
         assert_eq!(stand.outcome, Outcome::Recovered);
         assert_eq!(push.outcome, Outcome::Recovered);
         assert!(matches!(big.outcome, Outcome::Fall { .. }), "{:?}", big.outcome);
+    }
+
+    /// Sensing on MuJoCo as in the in-house simulator: the same noise seed
+    /// gives the same run, another seed or the one-tick delay a different
+    /// one; humanoid38's full LQR still recovers 100 N from the back with
+    /// the delay and with 1 mrad / 10 mrad/s noise.
+    #[test]
+    fn mujoco_noise_is_seeded_and_delay_changes_the_run() {
+        let (model, c) = crate::scenario::tests::setup();
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../examples/humanoid38.toml");
+        let cfg = tauforge::config::Config::from_toml_file(std::path::Path::new(path)).expect("config");
+        let contacts = contacts_of(&cfg, model).expect("contacts");
+        let e = &c.schedule.entries[0];
+        let s = scenario("push-back").expect("push-back");
+        let run = |sensing: Sensing| {
+            let feet = feet_of(c, e.set).expect("feet");
+            let pol = crate::controllers::policy(model, c, "lqr", &e.pose).expect("policy");
+            let b = MjBench::new(
+                model,
+                &e.q0,
+                feet,
+                &contacts,
+                &MjcfOptions::default(),
+                1e-3,
+                sensing,
+                pol,
+            )
+            .expect("bench");
+            b.run(s, 100.0).expect("run")
+        };
+        let noise = |seed| Sensing {
+            delay: false,
+            noise: Some(crate::integrator::Noise { q: 1e-3, v: 1e-2, seed }),
+        };
+        let (a, b, other) = (run(noise(1)), run(noise(1)), run(noise(2)));
+        let delayed = run(Sensing {
+            delay: true,
+            noise: None,
+        });
+        let plain = run(Sensing::default());
+        println!("noise: {:?}; delay: {:?}", a.outcome, delayed.outcome);
+        assert_eq!(a.com_trace, b.com_trace);
+        assert_ne!(a.com_trace, other.com_trace);
+        assert_ne!(delayed.com_trace, plain.com_trace);
+        assert_eq!(a.outcome, Outcome::Recovered);
+        assert_eq!(delayed.outcome, Outcome::Recovered);
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! The push-recovery table ([`crate::benchmark`]) on MuJoCo, and the two
 //! simulators' tables side by side with the relative difference per cell.
 
+use super::backend::Sensing;
 use super::push::MjBench;
 use crate::benchmark::Row;
 use crate::controllers::SimPolicy;
@@ -19,6 +20,7 @@ pub fn run<'m>(
     contacts: &[MjcfContact],
     o: &MjcfOptions,
     control_dt: f64,
+    sensing: Sensing,
     controllers: &[(String, SimPolicy<'m>)],
     scenarios: &[&Scenario],
     tol: f64,
@@ -26,7 +28,7 @@ pub fn run<'m>(
 ) -> Result<Vec<Row>, String> {
     let mut rows = Vec::new();
     for (name, pol) in controllers {
-        let bench = MjBench::new(model, q0, feet.to_vec(), contacts, o, control_dt, pol.clone())?;
+        let bench = MjBench::new(model, q0, feet.to_vec(), contacts, o, control_dt, sensing, pol.clone())?;
         for s in scenarios {
             let r = match &bench.settle_fall {
                 Some((t, reason)) => {
