@@ -3,12 +3,14 @@
 //! - `tauforge inspect URDF [--fixed-base] [--couple-mimic] [--lenient] [--json]`
 //! - `tauforge generate INPUT --out DIR [--fixed-base] [--lenient] [--scalar f32|f64] [--frames A,B] [--name NAME]`
 //! - `tauforge simulate CONFIG --scenario NAME [--controller NAME] [--frequency F] [--amplitude A] [--json]`
-//! - `tauforge benchmark CONFIG [--out DIR] [--quick]`
+//! - `tauforge benchmark CONFIG [--out DIR] [--quick] [--sim internal|mujoco]`
+//! - `tauforge export-mjcf INPUT --out robot.xml`
 //! - `tauforge eval URDF [--fixed-base] [--couple-mimic] [--lenient] --input SAMPLES.json [--frames A,B]`
 //! - `tauforge identify CAD.urdf --log LOG.json --out IDENTIFIED.urdf [--report report.md] [--validate LOG…] [--max-cond 1e3] [--symmetric] [--cutoff-hz 4 | --half-window K] [--com-bound 0.1] [--no-calibrate] [--imu-frame imu]`
 
 pub mod benchmark;
 pub mod eval;
+pub mod export_mjcf;
 pub mod generate;
 pub mod identify;
 pub mod inspect;
@@ -90,6 +92,14 @@ enum Command {
         #[arg(long)]
         name: Option<String>,
     },
+    /// Write the robot as a MuJoCo model (MJCF): same tree, inertias and limits, motors, contact geometry, floor (docs/mujoco.md).
+    ExportMjcf {
+        /// A URDF or a TOML config (its [[contacts]] become collision geometry, its first pose a keyframe).
+        input: PathBuf,
+        /// The MJCF file to write.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Evaluate the engine on samples and print JSON (see docs/cli.md for the format).
     Eval {
         #[command(flatten)]
@@ -149,6 +159,9 @@ enum Command {
         /// push-back only, 10 N resolution.
         #[arg(long)]
         quick: bool,
+        /// Also run the push table in MuJoCo and write both side by side (`mujoco`; needs the `mujoco` feature).
+        #[arg(long, default_value = "internal")]
+        sim: String,
     },
     /// Push the robot in the nonlinear simulator under a designed controller.
     Simulate {
@@ -188,6 +201,9 @@ enum Command {
         /// Squat amplitude (m).
         #[arg(long, default_value_t = tauforge_sim::squat::SQUAT_AMPLITUDE)]
         amplitude: f64,
+        /// Simulator of the push scenarios: internal, or mujoco (needs the `mujoco` feature; docs/mujoco.md).
+        #[arg(long, default_value = "internal")]
+        sim: String,
         /// contact-switch: print the CoM error and each foot's load, CoP and slide every 20th control tick to stderr.
         #[arg(long)]
         trace: bool,
@@ -212,7 +228,12 @@ where
     })?;
     match cli.command {
         Command::Inspect { robot, json } => inspect::run(&robot, json),
-        Command::Benchmark { config, out, quick } => benchmark::run(&config, &out, quick),
+        Command::Benchmark {
+            config,
+            out,
+            quick,
+            sim,
+        } => benchmark::run(&config, &out, quick, &sim),
         Command::Simulate {
             config,
             scenario,
@@ -227,6 +248,7 @@ where
             frequency,
             amplitude,
             trace,
+            sim,
         } => simulate::run(
             &config,
             &simulate::SimulateArgs {
@@ -242,8 +264,10 @@ where
                 frequency,
                 amplitude,
                 trace,
+                sim,
             },
         ),
+        Command::ExportMjcf { input, out } => export_mjcf::run(&input, &out),
         Command::Eval { robot, input, frames } => eval::run(&robot, &input, &frames),
         Command::Identify {
             robot,
