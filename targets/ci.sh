@@ -58,5 +58,6 @@ for c in "${FIRMWARES[@]}"; do
     step "$c no panic" "$TARGETS_DIR/check-no-panic.sh" "$c"
     step "$c no-panic check self-test" "$TARGETS_DIR/check-no-panic.sh" --self-test "$c"
 done
+step "stm32h743 builds (real chip: build only), tick cannot panic" bash "$TARGETS_DIR/stm32h743/ci.sh"
 echo "targets: $passed passed, $failed failed"
 [[ $failed -eq 0 ]]

@@ -91,7 +91,9 @@ mod app {
 
         let dp = cx.device;
         // Keep the debug port alive through WFI in idle (probe-rs, RTT).
-        dp.DBGMCU.cr().modify(|_, w| w.dbgsleep_d1().set_bit().d3dbgcken().set_bit());
+        dp.DBGMCU
+            .cr()
+            .modify(|_, w| w.dbgsleep_d1().set_bit().d3dbgcken().set_bit());
         dp.RCC.apb1lenr().modify(|_, w| w.tim2en().set_bit());
         let tim2 = dp.TIM2;
         // 1 MHz counter, update event every 1000 counts: 1 kHz.
@@ -111,11 +113,31 @@ mod app {
             TICK_HZ,
             PERIOD_CYCLES
         );
-        let stats = Stats { ticks: 0, over_budget: 0, overruns: 0, skipped: 0, worst_cycles: 0, last_cycles: 0, status: [0; 6] };
-        let m = Measurement { set: 0, schedule: 0.0, q: [0.0; NQ], v: [0.0; NV] };
+        let stats = Stats {
+            ticks: 0,
+            over_budget: 0,
+            overruns: 0,
+            skipped: 0,
+            worst_cycles: 0,
+            last_cycles: 0,
+            status: [0; 6],
+        };
+        let m = Measurement {
+            set: 0,
+            schedule: 0.0,
+            q: [0.0; NQ],
+            v: [0.0; NV],
+        };
         (
             Shared { stats },
-            Local { tim2, sensors: NominalPose, actuators: NoActuators, m, tau: [0.0; NU], last_start: None },
+            Local {
+                tim2,
+                sensors: NominalPose,
+                actuators: NoActuators,
+                m,
+                tau: [0.0; NU],
+                last_start: None,
+            },
         )
     }
 
