@@ -85,9 +85,15 @@ mod app {
         // waits on the flash (RM0433 section 4.3.8: wait states at 64 MHz+).
         core.SCB.enable_icache();
         core.SCB.enable_dcache(&mut core.CPUID);
-        // The cycle counter that times each tick.
+        // The cycle counter that times each tick. The Cortex-M7 of the
+        // STM32F7/H7 locks the DWT after a power cycle (lock access register):
+        // without the unlock, enabling CYCCNT is ignored and every tick reads 0.
         core.DCB.enable_trace();
+        DWT::unlock();
         core.DWT.enable_cycle_counter();
+        if !DWT::has_cycle_counter() {
+            defmt::warn!("no DWT cycle counter: tick times and over_budget stay 0");
+        }
 
         let dp = cx.device;
         // Keep the debug port alive through WFI in idle (probe-rs, RTT).
