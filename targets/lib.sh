@@ -28,7 +28,7 @@ build_target() {
 
 # runner DIR: the QEMU command line from DIR/.cargo/config.toml (one source of truth).
 runner() {
-    sed -n 's/^runner = "\(.*\)"$/\1/p' "$1/.cargo/config.toml" | head -n1
+    sed -n 's/^runner = "\(.*\)"$/\1/p' "$1/.cargo/config.toml" | awk 'NR == 1'
 }
 
 # llvm_tool NAME: path of an llvm-tools binary (rustup component llvm-tools).

@@ -21,7 +21,7 @@
 # Needs EXAMPLE_ROBOT_DATA for talos_reduced (tests/run.sh exports it; else
 # it is taken from `bash tests/oracle/run.sh --robots-dir`). Ends with the
 # plain line "tick-cost: N passed, M failed".
-set -uo pipefail
+set -euo pipefail
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 ROOT="$(cd "$TARGETS_DIR/.." && pwd)"
 OUT="$ROOT/target/tick-cost"
@@ -42,6 +42,7 @@ BOARDS=(cortex-m4f cortex-m7)
 
 die() { echo "error: $*" >&2; exit 1; }
 command -v qemu-system-arm >/dev/null || die "qemu-system-arm missing: apt-get install -y qemu-system-arm"
+echo "tick-cost: $(qemu-system-arm --version | awk 'NR == 1') (the plugin uses the TCG plugin API v1, as QEMU 7.2 of Debian 12)" >&2
 NM="$(llvm_tool llvm-nm)" || exit 1
 SIZE="$(llvm_tool llvm-size)" || exit 1
 OBJDUMP="$(llvm_tool llvm-objdump)" || exit 1
@@ -104,7 +105,9 @@ rustflags_of() {
 }
 
 # sym_addr ELF NAME: the symbol's value as 0x…
-sym_addr() { "$NM" "$1" | awk -v n="$2" '$3 == n { print "0x" $1; exit }'; }
+# (awk reads to the end rather than `exit`: under pipefail an early exit
+# would kill nm with SIGPIPE and fail the script.)
+sym_addr() { "$NM" "$1" | awk -v n="$2" '$3 == n && !f { print "0x" $1; f = 1 }'; }
 
 # code_sizes ELF: per tick_KIND function of the firmware, "KIND BYTES": the
 # sizes of every function reachable from it by direct calls and tail calls
@@ -159,13 +162,17 @@ for robot in "${robots[@]}"; do
         end="$(sym_addr "$elf" tf_mark_end)"
         [[ -n "$begin" && -n "$end" ]] || die "$elf has no tf_mark_begin/tf_mark_end"
         # The law's K·x (apply_law, when kept out of line) is counted apart.
-        range="$("$NM" --print-size --radix=d "$elf" | awk '$3 ~ /^[tT]$/ && $4 ~ /apply_law/ { printf ",range=0x%x-0x%x", $1, $1 + $2; exit }')"
+        range="$("$NM" --print-size --radix=d "$elf" | awk '$3 ~ /^[tT]$/ && $4 ~ /apply_law/ && !f { printf ",range=0x%x-0x%x", $1, $1 + $2; f = 1 }')"
         read -r -a qemu <<<"$(runner "$TARGETS_DIR/$board")"
         run="$OUT/runs/$robot-$board"
         timeout 300 "${qemu[@]}" "$elf" -plugin "$PLUGIN,begin=$begin,end=$end,out=$run.counts$range" \
             </dev/null >"$run.out" || die "QEMU run failed ($robot, $board): see $run.out"
         [[ "$(tail -n1 "$run.out")" == done ]] || die "$run.out does not end with done"
-        n_ticks="$(grep -c '^tick ' "$run.out")"
+        n_ticks="$(grep -c '^tick ' "$run.out" || true)"
+        # The states have no faults: a tick that stops early (safe torque off,
+        # an error) would run fewer instructions and pass the bound.
+        bad="$(awk '$1 == "tick" && $2 != "empty" && $4 != 0 && $4 != 1 && n++ < 3' "$run.out")"
+        [[ -z "$bad" ]] || die "ticks with a fault status (not 0 ok / 1 saturated) in $run.out: $bad"
         n_counts="$(wc -l <"$run.counts")"
         [[ "$n_ticks" -eq "$n_counts" ]] || die "$n_ticks tick lines but $n_counts counts ($run.*)"
         # One row per call: robot board scalar kind case status stack
@@ -223,7 +230,9 @@ if [[ $update -eq 1 ]]; then
     {
         echo "# targets/tick-cost.sh --update-baseline: robot board kind median worst (instructions per tick)"
         # Rows of robots not run this time are kept.
-        [[ -f "$BASELINE" ]] && awk 'NR == FNR { run[$1] = 1; next } !/^#/ && !($1 in run)' "$current" "$BASELINE"
+        if [[ -f "$BASELINE" ]]; then
+            awk 'NR == FNR { run[$1] = 1; next } !/^#/ && !($1 in run)' "$current" "$BASELINE"
+        fi
         cat "$current"
     } >"$BASELINE.new"
     mv "$BASELINE.new" "$BASELINE"
@@ -247,5 +256,14 @@ while read -r robot board kind median worst; do
         failed=$((failed + 1))
     fi
 done <"$current"
+# A baseline row of a robot run here that this run did not produce (a kind
+# that disappeared) fails too, and so does a run that compared nothing.
+while read -r robot board kind _ _; do
+    if ! awk -v r="$robot" -v b="$board" -v k="$kind" '$1 == r && $2 == b && $3 == k { f = 1 } END { exit !f }' "$current"; then
+        echo "FAILED: $robot $board $kind: in $BASELINE but not measured" >&2
+        failed=$((failed + 1))
+    fi
+done < <(awk 'NR == FNR { run[$1] = 1; next } !/^#/ && ($1 in run)' "$current" "$BASELINE")
 echo "tick-cost: $passed passed, $failed failed"
+[[ $passed -gt 0 ]] || die "no tick was compared with the baseline"
 [[ $failed -eq 0 ]]

@@ -361,6 +361,12 @@ fn report_markdown(
         fit.half_window,
         if opts.half_window.is_some() {
             " from --half-window".to_string()
+        } else if fit.cutoff_hz > opts.cutoff_hz {
+            // The log is too short for a window that reaches the cut-off.
+            format!(
+                ", the longest the log allows: its cut-off is above --cutoff-hz {}",
+                opts.cutoff_hz
+            )
         } else {
             format!(", the smallest whose cut-off is ≤ --cutoff-hz {}", opts.cutoff_hz)
         },

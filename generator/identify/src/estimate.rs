@@ -457,7 +457,7 @@ pub fn bounded_com(
     }
     if !(com.radius > 0.0 && com.radius.is_finite()) {
         return Err(IdentifyError::InvalidOption(format!(
-            "centre-of-mass bound {} m must be positive",
+            "centre-of-mass bound (--com-bound) {} m must be positive",
             com.radius
         )));
     }

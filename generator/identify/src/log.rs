@@ -223,13 +223,14 @@ pub fn second_derivative_cutoff(k: usize, dt: f64) -> f64 {
 
 /// The smallest half window `k ≥ 1` whose second-derivative cut-off
 /// ([`second_derivative_cutoff`]) is at or below `cutoff_hz` at the
-/// median sampling period of `t`: the window follows the sampling rate,
+/// median sampling period of `t` (or the longest the log allows, `(len − 1)/2`,
+/// whose cut-off is then above `cutoff_hz`: the report says so): the window follows the sampling rate,
 /// so the differentiated noise does not grow with it (at 500 Hz a half
 /// window of 3 passes noise up to ~100 Hz into θ̈). Errors name `source`.
 pub fn half_window_for_cutoff(t: &[f64], cutoff_hz: f64, source: &str) -> Result<usize, IdentifyError> {
     if !(cutoff_hz > 0.0 && cutoff_hz.is_finite()) {
         return Err(IdentifyError::InvalidOption(format!(
-            "differentiation cut-off {cutoff_hz} Hz must be positive"
+            "differentiation cut-off (--cutoff-hz) {cutoff_hz} Hz must be positive and finite"
         )));
     }
     let mut d: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();

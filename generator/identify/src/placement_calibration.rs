@@ -201,14 +201,27 @@ pub fn calibrate_from_placements(
             step -= vk * (vk.dot(&g) / (sv[k] * sv[k]));
         }
         sigma = sv.iter().take(nu).copied().collect();
-        for i in 0..nu {
-            delta[i] += step[i];
-        }
+        // Backtracking: halve a step that raises the cost, and keep the
+        // previous iterate if no halving helps, so the result is never worse
+        // than the iterate before it (nor than the uncalibrated start).
         let c0 = cost(&r);
-        r = res(&delta);
+        let mut accepted = None;
+        let mut scale = 1.0;
+        for _ in 0..12 {
+            let trial: Vec<f64> = delta.iter().zip(step.iter()).map(|(d, s)| d + scale * s).collect();
+            let rt = res(&trial);
+            if cost(&rt) <= c0 {
+                accepted = Some((trial, rt));
+                break;
+            }
+            scale *= 0.5;
+        }
+        let Some((trial, rt)) = accepted else { break };
+        delta = trial;
+        r = rt;
         // Converged: a tiny step, or no decrease left (the noise floor of
         // the central-difference Jacobian).
-        if step.amax() < 1e-10 || cost(&r) > c0 * (1.0 - 1e-9) {
+        if scale * step.amax() < 1e-10 || cost(&r) > c0 * (1.0 - 1e-9) {
             break;
         }
     }

@@ -1313,6 +1313,23 @@ mod tests {
         }
     }
 
+    /// The score can say "identifiable" and "not": on a regressor that sees
+    /// parameter 0 alone and parameters 1, 2 only through their sum, 0
+    /// scores 1 and 1, 2 score 0.5 each (so the humanoid38 bound above is
+    /// not met by a score that is always 0).
+    #[test]
+    fn synthetic_identifiability_score_separates_seen_and_unseen() {
+        let a = DMatrix::from_row_slice(4, 3, &[1.0, 0.0, 0.0, 2.0, 1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 2.0, 2.0]);
+        let b = DVector::from_column_slice(&[1.0, 2.0, 3.0, 4.0]);
+        let f = Factored::new(&a, &b).unwrap();
+        let score = identifiability(&f, 1e3, 3);
+        assert!((score[0] - 1.0).abs() < 1e-9, "{score:?}");
+        assert!(
+            (score[1] - 0.5).abs() < 1e-9 && (score[2] - 0.5).abs() < 1e-9,
+            "{score:?}"
+        );
+    }
+
     fn legs(model: &Model) -> ForceSplit {
         ForceSplit::with_joints(model, soles(model).unwrap(), |n| {
             ["hip", "knee", "ankle"].iter().any(|k| n.contains(k))

@@ -89,10 +89,16 @@ fn apply_law<T: Real>(e: &GainEntry<'_, T>, dtheta: &[T], v: &[T], width: usize,
     let mut taus = tau.iter_mut().zip(e.tau0);
     while let Some((t, t0)) = taus.next() {
         let Some(k0) = rows.next() else { break };
-        let (k0d, k0v) = k0.split_at(nd);
+        // nd ≤ width = k0.len(), so this never fails; the checked form keeps
+        // the emitted code free of a panic path whatever the optimization level.
+        let Some((k0d, k0v)) = k0.split_at_checked(nd) else {
+            break;
+        };
         match (taus.next(), rows.next()) {
             (Some((u, u0)), Some(k1)) => {
-                let (k1d, k1v) = k1.split_at(nd);
+                let Some((k1d, k1v)) = k1.split_at_checked(nd) else {
+                    break;
+                };
                 let (a0, a1) = dot2_from(dot2_from((z, z), k0d, k1d, dtheta), k0v, k1v, v);
                 put(t, *t0 - a0);
                 put(u, *u0 - a1);
@@ -451,12 +457,14 @@ mod tests {
                 tau0: &tau0,
                 k: &k,
             };
+            // A random unit quaternion, so no Δθ column of the base rotation
+            // is an exact zero (a reordering there would not show otherwise).
+            let quat: [f64; 4] = core::array::from_fn(|_| rng.range(-1.0, 1.0));
+            let norm = libm::sqrt(quat.iter().map(|c| c * c).sum::<f64>()).max(1e-3);
             let q: Vec<T> = (0..nq)
                 .map(|i| {
-                    if i == 6 {
-                        of(1.0)
-                    } else if (3..6).contains(&i) {
-                        of(0.0)
+                    if (3..7).contains(&i) {
+                        of(quat[i - 3] / norm)
                     } else {
                         of(rng.range(-1.0, 1.0))
                     }
