@@ -34,6 +34,9 @@ pub enum SimPolicy<'m> {
         /// Scheduling value.
         schedule: f64,
     },
+    /// The full LQR as an f32 board runs it (`lqr-f32`, not in [`names`]):
+    /// [`crate::f32_tick`].
+    LqrF32(crate::f32_tick::F32Lqr),
     /// A reduced controller.
     Reduced(EngineReduced<f64>),
     /// A reduced controller with the QP torque map.
@@ -68,6 +71,7 @@ impl Policy for SimPolicy<'_> {
             SimPolicy::Lqr { law, set, schedule } => {
                 status(law.step(*set, *schedule, q, v, tau).map_err(|e| format!("{e:?}"))?)
             }
+            SimPolicy::LqrF32(law) => status(law.tick(q, v, tau)?),
             SimPolicy::Reduced(law) => status(law.step(q, v, tau).map_err(|e| format!("{e:?}"))?),
             SimPolicy::ReducedQp(p) => p.tau(q, v, tau),
             SimPolicy::Pd {
@@ -170,6 +174,7 @@ pub fn policy<'m>(model: &'m Model, c: &Controller, name: &str, pose: &str) -> R
             set: entry.set as u16,
             schedule: entry.schedule,
         }),
+        "lqr-f32" => Ok(SimPolicy::LqrF32(crate::f32_tick::F32Lqr::new(model, c, pose)?)),
         "pd" => {
             let nu = nv - 6;
             Ok(SimPolicy::Pd {

@@ -1,0 +1,235 @@
+//! The full LQR tick in f32, as an f32 board (Cortex-M4F) runs it, inside
+//! the f64 simulator: the gain table cast to f32 by
+//! [`EngineController::<f32>::new`] (the emitted f32 crate's constants,
+//! bit for bit), the measured state rounded to f32 at the tick's input, the
+//! f32 torques widened back to f64 at its output. Used to measure whether
+//! f32 is good enough (docs/boards.md "f32 is good enough"): the f32 tick
+//! against the f64 one on the states of an f64 push trajectory
+//! ([`push_tick_error`]), and, as [`crate::controllers::SimPolicy::LqrF32`]
+//! (`lqr-f32`), the f32 controller in the loop of the push bisection.
+
+use super::controllers::SimPolicy;
+use super::integrator::{Policy, Push, SimError};
+use super::scenario::{Bench, Scenario, RECOVERY_WINDOW};
+use tauforge::config::Controller;
+use tauforge::control::law::EngineController;
+use tauforge_runtime::control::Status;
+
+/// The full LQR in f32 at one gain-table entry.
+#[derive(Clone, Debug)]
+pub struct F32Lqr {
+    /// The law in f32.
+    pub law: EngineController<f32>,
+    /// Contact set.
+    pub set: u16,
+    /// Scheduling value (in f32, as the board holds it).
+    pub schedule: f32,
+}
+
+impl F32Lqr {
+    /// The f32 law of `c` (designed for `model`) at pose `pose`.
+    pub fn new(model: &tauforge::model::Model, c: &Controller, pose: &str) -> Result<Self, String> {
+        let e = c
+            .schedule
+            .entries
+            .iter()
+            .find(|e| e.pose == pose)
+            .ok_or_else(|| format!("no pose \"{pose}\" in the gain table"))?;
+        Ok(F32Lqr {
+            law: EngineController::new(model, &c.schedule),
+            set: e.set as u16,
+            schedule: e.schedule as f32,
+        })
+    }
+
+    /// One f32 tick on the f64 state: q, v rounded to f32 (`as f32`, round
+    /// to nearest), τ widened to f64 (exact).
+    pub fn tick(&self, q: &[f64], v: &[f64], tau: &mut [f64]) -> Result<Status, String> {
+        let q32: Vec<f32> = q.iter().map(|&x| x as f32).collect();
+        let v32: Vec<f32> = v.iter().map(|&x| x as f32).collect();
+        let mut t32 = vec![0.0f32; tau.len()];
+        let s = self
+            .law
+            .step(self.set, self.schedule, &q32, &v32, &mut t32)
+            .map_err(|e| format!("{e:?}"))?;
+        for (t, &x) in tau.iter_mut().zip(&t32) {
+            *t = f64::from(x);
+        }
+        Ok(s)
+    }
+}
+
+/// The worst difference between the f32 and the f64 tick over the ticks
+/// of a trajectory.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TickError {
+    /// Ticks compared.
+    pub ticks: usize,
+    /// Worst |τ₃₂ − τ₆₄| over ticks and joints (N·m).
+    pub worst_abs: f64,
+    /// Its joint (actuated index).
+    pub worst_abs_joint: usize,
+    /// Worst |τ₃₂ − τ₆₄| / effort limit over ticks and the limited joints.
+    pub worst_rel: f64,
+    /// Its joint.
+    pub worst_rel_joint: usize,
+    /// Largest |τ₆₄| seen (N·m), for scale.
+    pub max_tau: f64,
+}
+
+/// Runs the f64 policy and evaluates the f32 one on the same inputs.
+struct Compare<'a, 'm> {
+    f64: SimPolicy<'m>,
+    f32: &'a F32Lqr,
+    limit: &'a [f64],
+    err: TickError,
+}
+
+impl Policy for Compare<'_, '_> {
+    fn tau(&mut self, q: &[f64], v: &[f64], tau: &mut [f64]) -> Result<(), String> {
+        self.f64.tau(q, v, tau)?;
+        let mut t32 = vec![0.0; tau.len()];
+        match self.f32.tick(q, v, &mut t32)? {
+            Status::Ok | Status::Saturated => {}
+            other => return Err(format!("f32 tick: {other:?}")),
+        }
+        let e = &mut self.err;
+        e.ticks += 1;
+        for (i, (&a, &b)) in tau.iter().zip(&t32).enumerate() {
+            let d = (a - b).abs();
+            if !d.is_finite() {
+                return Err(format!("joint {i}: f64 τ {a}, f32 τ {b}"));
+            }
+            e.max_tau = e.max_tau.max(a.abs());
+            if d > e.worst_abs {
+                e.worst_abs = d;
+                e.worst_abs_joint = i;
+            }
+            if self.limit[i] > 0.0 && d / self.limit[i] > e.worst_rel {
+                e.worst_rel = d / self.limit[i];
+                e.worst_rel_joint = i;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Pushes the settled `bench` (whose policy is the f64 law) with scenario
+/// `s` at `force` N and, at every control tick over the push and
+/// [`RECOVERY_WINDOW`], evaluates `f32` on the f64 trajectory's state; the
+/// f64 torques drive the robot. `limit` is the effort limit (NU; 0: none).
+pub fn push_tick_error(
+    bench: &Bench<'_>,
+    f32: &F32Lqr,
+    limit: &[f64],
+    s: &Scenario,
+    force: f64,
+) -> Result<TickError, SimError> {
+    let mut sim = bench.sim.clone();
+    let frame = s
+        .frame(sim.model())
+        .ok_or_else(|| SimError::Setup(format!("scenario {}: none of the links {:?}", s.name, s.links)))?;
+    let start = sim.t;
+    sim.pushes.push(Push {
+        frame,
+        point: s.point,
+        force: [force * s.direction[0], force * s.direction[1], force * s.direction[2]],
+        start,
+        duration: s.duration,
+    });
+    let mut cmp = Compare {
+        f64: bench.policy.clone(),
+        f32,
+        limit,
+        err: TickError {
+            ticks: 0,
+            worst_abs: 0.0,
+            worst_abs_joint: 0,
+            worst_rel: 0.0,
+            worst_rel_joint: 0,
+            max_tau: 0.0,
+        },
+    };
+    let end = start + s.duration + RECOVERY_WINDOW;
+    while sim.t < end - 0.5 * sim.opts.dt {
+        sim.step(&mut cmp)?;
+    }
+    Ok(cmp.err)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::scenario;
+    use crate::scenario::tests::{bench, setup};
+
+    fn f32_law() -> F32Lqr {
+        let (model, c) = setup();
+        F32Lqr::new(model, c, &c.schedule.entries[0].pose).unwrap()
+    }
+
+    /// Measured (docs/boards.md "f32 is good enough"): over the 3,100
+    /// ticks of the f64 LQR's push-back-150 (150 N × 0.1 s) trajectory of
+    /// examples/humanoid38.toml, the f32 tick differs from the f64 one by at
+    /// most 2.9·10⁻⁵ N·m (joint 10), 1.5·10⁻⁷ of its effort limit, with
+    /// |τ| up to 42.9 N·m. The bounds are ~2.7× that.
+    #[test]
+    fn f32_tick_along_the_push_back_150_trajectory() {
+        let (_, c) = setup();
+        let b = bench("lqr", 5e-4);
+        let s = scenario("push-back-150").unwrap();
+        let e = push_tick_error(&b, &f32_law(), &c.schedule.effort_limit, s, s.force).unwrap();
+        println!("{e:?}");
+        assert!(e.ticks >= 3000 && e.max_tau > 10.0, "{e:?}");
+        assert!(e.worst_abs < BOUND_ABS && e.worst_rel < BOUND_REL, "{e:?}");
+    }
+
+    /// The bound catches a wrong f32 table: one gain of the f32 law off by
+    /// 10⁻³ (relative) exceeds it.
+    #[test]
+    fn f32_tick_bound_catches_one_perturbed_gain() {
+        let (_, c) = setup();
+        let b = bench("lqr", 5e-4);
+        let s = scenario("push-back-150").unwrap();
+        let mut law = f32_law();
+        let k = &mut law.law.entries[0].k;
+        let (j, _) = k.iter().enumerate().fold(
+            (0, 0.0f32),
+            |(bj, bv), (j, &x)| if x.abs() > bv { (j, x.abs()) } else { (bj, bv) },
+        );
+        k[j] *= 1.001;
+        let e = push_tick_error(&b, &law, &c.schedule.effort_limit, s, s.force).unwrap();
+        println!("{e:?}");
+        assert!(e.worst_abs > BOUND_ABS || e.worst_rel > BOUND_REL, "{e:?}");
+    }
+
+    /// The largest rejected push-back (0.1 s, bisected to 0.5 N) of
+    /// humanoid38 with the f32 LQR in the loop against the f64 one. Goal
+    /// (issue 20 item 7): ≥ 0.98 of it.
+    #[test]
+    fn f32_in_the_loop_rejects_push_back_within_2_percent_of_f64() {
+        let (model, c) = setup();
+        let e = &c.schedule.entries[0];
+        let s = scenario("push-back").unwrap();
+        let f = |name: &str| {
+            let pol = crate::controllers::policy(model, c, name, &e.pose).unwrap();
+            let feet = crate::scenario::feet_of(c, e.set).unwrap();
+            let opts = crate::integrator::SimOptions {
+                dt: 5e-4,
+                ..Default::default()
+            };
+            let b = Bench::new(model, &e.q0, feet, opts, pol).unwrap();
+            b.max_rejected_force(s, 0.5).unwrap()
+        };
+        let (f64_max, n64) = f("lqr");
+        let (f32_max, n32) = f("lqr-f32");
+        let ratio = f32_max / f64_max;
+        println!(
+            "push-back max rejected: f64 {f64_max:.2} N ({n64} runs), f32 {f32_max:.2} N ({n32} runs), ratio {ratio:.4}"
+        );
+        assert!(ratio >= 0.98, "ratio {ratio}");
+    }
+
+    const BOUND_ABS: f64 = 8e-5;
+    const BOUND_REL: f64 = 4e-7;
+}
