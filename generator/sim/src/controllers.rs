@@ -35,8 +35,8 @@ pub enum SimPolicy<'m> {
         schedule: f64,
     },
     /// The full LQR as an f32 board runs it (`lqr-f32`, not in [`names`]):
-    /// [`crate::f32_tick`].
-    LqrF32(crate::f32_tick::F32Lqr),
+    /// [`crate::f32_law`].
+    LqrF32(crate::f32_law::F32Lqr),
     /// A reduced controller.
     Reduced(EngineReduced<f64>),
     /// A reduced controller with the QP torque map.
@@ -174,7 +174,7 @@ pub fn policy<'m>(model: &'m Model, c: &Controller, name: &str, pose: &str) -> R
             set: entry.set as u16,
             schedule: entry.schedule,
         }),
-        "lqr-f32" => Ok(SimPolicy::LqrF32(crate::f32_tick::F32Lqr::new(model, c, pose)?)),
+        "lqr-f32" => Ok(SimPolicy::LqrF32(crate::f32_law::F32Lqr::new(model, c, pose)?)),
         "pd" => {
             let nu = nv - 6;
             Ok(SimPolicy::Pd {

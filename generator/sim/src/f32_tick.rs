@@ -1,8 +1,6 @@
-//! The full LQR tick in f32, as an f32 board (Cortex-M4F) runs it, inside
-//! the f64 simulator: the gain table cast to f32 by
-//! [`EngineController::<f32>::new`] (the emitted f32 crate's constants,
-//! bit for bit), the measured state rounded to f32 at the tick's input, the
-//! f32 torques widened back to f64 at its output. Used to measure whether
+//! The f32 tick against the f64 one, in the f64 simulator, with
+//! [`F32Lqr`] ([`super::f32_law`]: the full LQR as an f32 board runs it).
+//! Used to measure whether
 //! f32 is good enough (docs/boards.md "f32 is good enough"): the f32 tick
 //! against the f64 one on the states of an f64 push trajectory
 //! ([`push_tick_error`]) and of the f64 squat ([`squat_tick_error`],
@@ -10,6 +8,7 @@
 //! (`lqr-f32`), the f32 controller in the loop of the push bisection.
 
 use super::controllers::SimPolicy;
+use super::f32_law::F32Lqr;
 use super::integrator::SimOptions;
 use super::integrator::{Policy, Push, SimError};
 use super::scenario::SETTLE;
@@ -22,50 +21,6 @@ use tauforge::engine::contact::Contact;
 use tauforge::engine::Data;
 use tauforge::model::Model;
 use tauforge_runtime::control::{law as kernel, lookup, saturate, GainEntry, Status};
-
-/// The full LQR in f32 at one gain-table entry.
-#[derive(Clone, Debug)]
-pub struct F32Lqr {
-    /// The law in f32.
-    pub law: EngineController<f32>,
-    /// Contact set.
-    pub set: u16,
-    /// Scheduling value (in f32, as the board holds it).
-    pub schedule: f32,
-}
-
-impl F32Lqr {
-    /// The f32 law of `c` (designed for `model`) at pose `pose`.
-    pub fn new(model: &Model, c: &Controller, pose: &str) -> Result<Self, String> {
-        let e = c
-            .schedule
-            .entries
-            .iter()
-            .find(|e| e.pose == pose)
-            .ok_or_else(|| format!("no pose \"{pose}\" in the gain table"))?;
-        Ok(F32Lqr {
-            law: EngineController::new(model, &c.schedule),
-            set: e.set as u16,
-            schedule: e.schedule as f32,
-        })
-    }
-
-    /// One f32 tick on the f64 state: q, v rounded to f32 (`as f32`, round
-    /// to nearest), τ widened to f64 (exact).
-    pub fn tick(&self, q: &[f64], v: &[f64], tau: &mut [f64]) -> Result<Status, String> {
-        let q32: Vec<f32> = q.iter().map(|&x| x as f32).collect();
-        let v32: Vec<f32> = v.iter().map(|&x| x as f32).collect();
-        let mut t32 = vec![0.0f32; tau.len()];
-        let s = self
-            .law
-            .step(self.set, self.schedule, &q32, &v32, &mut t32)
-            .map_err(|e| format!("{e:?}"))?;
-        for (t, &x) in tau.iter_mut().zip(&t32) {
-            *t = f64::from(x);
-        }
-        Ok(s)
-    }
-}
 
 /// The worst difference between the f32 and the f64 tick over the ticks
 /// of a trajectory.

@@ -8,8 +8,8 @@
 //! [`contact`] (compliant sole-corner contact with Coulomb friction),
 //! [`integrator`] (full floating-base dynamics, semi-implicit Euler on the
 //! manifold, controller at 1 kHz with a zero-order hold), [`controllers`]
-//! (the policies under test), [`f32_tick`] (the LQR tick in f32 in the
-//! f64 loop), [`scenario`] (pushes, outcome detector,
+//! (the policies under test), [`f32_law`] (the LQR tick in f32 in the
+//! f64 loop), [`f32_tick`] (it against f64), [`scenario`] (pushes, outcome detector,
 //! bisection, capture-point bound), [`benchmark`] (the results table),
 //! [`reference`] (consistent reference poses by whole-body IK),
 //! [`feedforward`] (inverse dynamics of a reference with contacts),
@@ -28,6 +28,7 @@ pub mod contact;
 pub mod contact_switch;
 pub mod controllers;
 pub mod crate_figures;
+pub mod f32_law;
 pub mod f32_tick;
 pub mod feedforward;
 pub mod figures;
