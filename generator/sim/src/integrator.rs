@@ -173,14 +173,22 @@ pub struct StepInfo {
 /// The noise source: the workspace's SplitMix64 (state = the seed) and
 /// its Box–Muller pairs, the second normal of each pair kept for the next
 /// call, so noise is reproducible without a dependency.
+/// Shared with the MuJoCo backend, so a seed means the same draws in both.
 #[derive(Clone, Debug)]
-struct Rng {
+pub(crate) struct Rng {
     bits: SplitMix64,
     spare: Option<f64>,
 }
 
 impl Rng {
-    fn normal(&mut self) -> f64 {
+    pub(crate) fn seeded(seed: u64) -> Self {
+        Self {
+            bits: SplitMix64::from_state(seed),
+            spare: None,
+        }
+    }
+
+    pub(crate) fn normal(&mut self) -> f64 {
         if let Some(x) = self.spare.take() {
             return x;
         }
@@ -292,10 +300,7 @@ impl<'m> Sim<'m> {
             corners,
             steps: 0,
             ratio: r.round() as u64,
-            rng: Rng {
-                bits: SplitMix64::from_state(seed),
-                spare: None,
-            },
+            rng: Rng::seeded(seed),
             jbuf: vec![0.0; 6 * model.nv],
             jc: vec![0.0; 3 * model.nv],
             a: DMatrix::zeros(model.nv, model.nv),

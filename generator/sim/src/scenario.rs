@@ -553,29 +553,41 @@ impl<'m> Bench<'m> {
     /// force until a push is not recovered, then halving the bracket.
     /// Returns (force, number of runs).
     pub fn max_rejected_force(&self, s: &Scenario, tol: f64) -> Result<(f64, usize), SimError> {
-        let mut runs = 0;
-        let mut ok = |f: f64| -> Result<bool, SimError> {
-            runs += 1;
-            Ok(self.run(s, f)?.outcome == Outcome::Recovered)
-        };
-        let (mut lo, mut hi) = (0.0, s.force);
-        while ok(hi)? {
-            lo = hi;
-            hi *= 2.0;
-            if hi > 1e5 {
-                return Ok((lo, runs));
-            }
-        }
-        while hi - lo > tol {
-            let mid = 0.5 * (lo + hi);
-            if ok(mid)? {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        Ok((lo, runs))
+        bisect_recovered(s.force, tol, |f| Ok(self.run(s, f)?.outcome == Outcome::Recovered))
     }
+}
+
+/// The largest force whose push `recovered` says is recovered: doubling from
+/// `start` until one is not (giving up above 1e5 N), then halving the bracket
+/// to `tol`. Returns (force, number of runs). Shared by the in-house and the
+/// MuJoCo benchmarks, so both bisect alike.
+pub fn bisect_recovered<E>(
+    start: f64,
+    tol: f64,
+    mut recovered: impl FnMut(f64) -> Result<bool, E>,
+) -> Result<(f64, usize), E> {
+    let mut runs = 0;
+    let mut ok = |f: f64| -> Result<bool, E> {
+        runs += 1;
+        recovered(f)
+    };
+    let (mut lo, mut hi) = (0.0, start);
+    while ok(hi)? {
+        lo = hi;
+        hi *= 2.0;
+        if hi > 1e5 {
+            return Ok((lo, runs));
+        }
+    }
+    while hi - lo > tol {
+        let mid = 0.5 * (lo + hi);
+        if ok(mid)? {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok((lo, runs))
 }
 
 #[cfg(test)]

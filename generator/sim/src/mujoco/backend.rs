@@ -13,7 +13,7 @@
 //! `xfrc_applied` on the pushed link's body: the world force at its CoM
 //! plus the moment (p − c) × f of the force applied at the point p.
 
-use crate::integrator::{Noise, Policy, Push};
+use crate::integrator::{Noise, Policy, Push, Rng};
 use crate::mjcf::state::{q_from_qpos, qpos_from_q, qvel_from_v, v_from_qvel};
 use crate::mjcf::{self, MjcfContact, MjcfOptions};
 use mujoco_rs::prelude::{MjData, MjModel, MjtObjBase};
@@ -22,7 +22,6 @@ use tauforge::engine::kinematics::{forward_kinematics, frame_placement};
 use tauforge::engine::spatial::Se3;
 use tauforge::engine::Data;
 use tauforge::model::{JointKind, Model};
-use tauforge::rng::SplitMix64;
 
 /// What the controller sees: as [`crate::integrator::SimOptions`]'s
 /// `delay` and `noise`.
@@ -33,26 +32,6 @@ pub struct Sensing {
     /// Seeded Gaussian noise on the joint positions (q[7..]) and on all of
     /// v (engine convention).
     pub noise: Option<Noise>,
-}
-
-/// The noise source: SplitMix64 seeded by the noise seed as the state,
-/// Box–Muller pairs with the second kept for the next call (the in-house
-/// simulator's generator, so a seed means the same draws in both).
-#[derive(Clone, Debug)]
-struct Rng {
-    bits: SplitMix64,
-    spare: Option<f64>,
-}
-
-impl Rng {
-    fn normal(&mut self) -> f64 {
-        if let Some(x) = self.spare.take() {
-            return x;
-        }
-        let (c, s) = self.bits.normal_pair();
-        self.spare = Some(s);
-        c
-    }
 }
 
 /// A MuJoCo simulation of an engine model.
@@ -174,10 +153,7 @@ impl<'m> MjSim<'m> {
             engine: Data::new(model),
             sensing: Sensing::default(),
             pending: vec![0.0; nu],
-            rng: Rng {
-                bits: SplitMix64::from_state(0),
-                spare: None,
-            },
+            rng: Rng::seeded(0),
         };
         s.set_state(q, v);
         Ok(s)
@@ -186,10 +162,7 @@ impl<'m> MjSim<'m> {
     /// Sets the noise and delay (the noise generator restarts at its seed).
     pub fn set_sensing(&mut self, sensing: Sensing) {
         self.sensing = sensing;
-        self.rng = Rng {
-            bits: SplitMix64::from_state(sensing.noise.map_or(0, |n| n.seed)),
-            spare: None,
-        };
+        self.rng = Rng::seeded(sensing.noise.map_or(0, |n| n.seed));
     }
 
     /// Sets the state (engine convention) and runs `mj_forward`.

@@ -229,28 +229,7 @@ impl MjBench<'_> {
     /// scenario's force until a push is not recovered, then halving the
     /// bracket to `tol` N. Returns (force, number of runs).
     pub fn max_rejected_force(&self, s: &Scenario, tol: f64) -> Result<(f64, usize), String> {
-        let mut runs = 0;
-        let mut ok = |f: f64| -> Result<bool, String> {
-            runs += 1;
-            Ok(self.run(s, f)?.outcome == Outcome::Recovered)
-        };
-        let (mut lo, mut hi) = (0.0, s.force);
-        while ok(hi)? {
-            lo = hi;
-            hi *= 2.0;
-            if hi > 1e5 {
-                return Ok((lo, runs));
-            }
-        }
-        while hi - lo > tol {
-            let mid = 0.5 * (lo + hi);
-            if ok(mid)? {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        Ok((lo, runs))
+        crate::scenario::bisect_recovered(s.force, tol, |f| Ok(self.run(s, f)?.outcome == Outcome::Recovered))
     }
 }
 
